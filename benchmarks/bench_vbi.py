@@ -1,15 +1,25 @@
 """Speed of the wind/VBI solver (``make bench``): steps per second, real-time factor of a
-KPH crossing, vehicle solves per step; yang2004 on the full FE beam for comparison."""
+KPH crossing, vehicle solves per step; yang2004 on the full FE beam for comparison.
+
+Issue #9's figure is the first line: a whole ``vbi simulate --preset kph`` crossing (wind
+field, modes, tables and stepping) on one core, i.e. with one BLAS thread, as the ``vbi``
+command runs it (``vbi_ros.blas``); target: real-time factor 20.
+"""
 
 from __future__ import annotations
 
-import time
+import os
 
-import numpy as np
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")  # before numpy: one core, as `vbi simulate` runs
 
-from sim_core.bridges import build_bridge
-from sim_core.scenario import preset
-from sim_core.vbi.simulate import CrossingResult, run_crossing
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from sim_core.bridges import build_bridge  # noqa: E402
+from sim_core.scenario import preset  # noqa: E402
+from sim_core.vbi.simulate import CrossingResult, run_crossing  # noqa: E402
 
 
 def _line(label: str, result: CrossingResult, setup_s: float) -> str:

@@ -281,6 +281,54 @@ class StructuralModel:
         rows = self._deck_t[6 * e : 6 * e + 12, :]
         return sp.csr_matrix(local @ rows)
 
+    def deck_point_operators(
+        self, x_m: np.ndarray, y_m: float, *, height_m: float = 0.0
+    ) -> sp.csr_matrix:
+        """The operators of :meth:`deck_point_operator` for S stations at once, stacked:
+        (3 S, n_dof), rows 3 s .. 3 s + 2 for station ``x_m[s]`` (same equations, built in
+        one sparse product instead of S).
+
+        Raises:
+            DeckRangeError: a station outside [0, deck_length_m].
+        """
+        x = np.asarray(x_m, dtype=float).reshape(-1)
+        outside = (x < -1e-9) | (x > self.deck_length_m + 1e-9) | ~np.isfinite(x)
+        if np.any(outside):
+            raise DeckRangeError(
+                f"deck station x_m = {x[outside][0]!r} m is outside [0, {self.deck_length_m:g}] m"
+            )
+        xs = self._deck_x - self._deck_x[0]
+        e = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, xs.size - 2)
+        length = xs[e + 1] - xs[e]
+        s = (x - xs[e]) / length
+        n1, n2 = 1.0 - s, s
+        h1, h2 = 1 - 3 * s**2 + 2 * s**3, length * (s - 2 * s**2 + s**3)
+        h3, h4 = 3 * s**2 - 2 * s**3, length * (-(s**2) + s**3)
+        d1, d2 = (-6 * s + 6 * s**2) / length, 1 - 4 * s + 3 * s**2
+        d3, d4 = (6 * s - 6 * s**2) / length, -2 * s + 3 * s**2
+        y, h = float(y_m), float(height_m)
+        count = x.size
+        local = np.zeros((count, 3, 12))
+        # Rows as in deck_point_operator: ux + h ry - y rz, uy - h rx, uz + y rx, with
+        # ry = -duz/dx and rz = duy/dx over the 12 DOFs (node i, then node j).
+        local[:, 0, 0], local[:, 0, 6] = n1, n2
+        local[:, 0, 2], local[:, 0, 4] = -h * d1, h * d2
+        local[:, 0, 8], local[:, 0, 10] = -h * d3, h * d4
+        local[:, 0, 1], local[:, 0, 5] = -y * d1, -y * d2
+        local[:, 0, 7], local[:, 0, 11] = -y * d3, -y * d4
+        local[:, 1, 1], local[:, 1, 5], local[:, 1, 7], local[:, 1, 11] = h1, h2, h3, h4
+        local[:, 1, 3], local[:, 1, 9] = -h * n1, -h * n2
+        local[:, 2, 2], local[:, 2, 4], local[:, 2, 8], local[:, 2, 10] = h1, -h2, h3, -h4
+        local[:, 2, 3], local[:, 2, 9] = y * n1, y * n2
+        rows = np.broadcast_to(
+            3 * np.arange(count)[:, None, None] + np.arange(3)[:, None], local.shape
+        )
+        cols = np.broadcast_to(6 * e[:, None, None] + np.arange(12)[None, None, :], local.shape)
+        select = sp.csr_matrix(
+            (local.ravel(), (rows.ravel(), cols.ravel())), shape=(3 * count, self._deck_t.shape[0])
+        )
+        return sp.csr_matrix(select @ self._deck_t)
+
     # -- modes ----------------------------------------------------------------------------
     def modes(self, count: int) -> ModalResult:
         """The ``count`` lowest modes of the prestressed state, classified by the deck's

@@ -51,13 +51,13 @@ class DeckModel(Protocol):
     def with_cable_tensions(self, tensions_n: NDArray[np.float64]) -> DeckModel: ...
 
 
-def _point_rows(
-    model: DeckModel, x_m: float, basis: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Dense (3, m) rows of H(x, 0) Phi and dH/dy Phi at station x in modal unknowns."""
-    h0 = model.deck_point_operator(x_m, 0.0)
-    h1 = model.deck_point_operator(x_m, 1.0)
-    return np.asarray(h0 @ basis), np.asarray((h1 - h0) @ basis)
+def _stacked_operators(model: DeckModel, x_m: NDArray[np.float64], y_m: float) -> sp.csr_matrix:
+    """(3 S, n_dof): the deck point operators at stations x_m (S,) and offset y_m, stacked;
+    in one call when the model offers ``deck_point_operators`` (StructuralModel does)."""
+    many = getattr(model, "deck_point_operators", None)
+    if many is not None:
+        return sp.csr_matrix(many(x_m, y_m))
+    return sp.csr_matrix(sp.vstack([model.deck_point_operator(float(x), y_m) for x in x_m]))
 
 
 class ContactTable:
@@ -80,17 +80,21 @@ class ContactTable:
         self.step_m = length / (count - 1)
         self.n = basis.shape[1] if basis is not None else int(model.n_dof)
         self.dense = basis is not None
+        h0_all = _stacked_operators(model, self.stations_m, 0.0)
+        dh_all = sp.csr_matrix(_stacked_operators(model, self.stations_m, 1.0) - h0_all)
+        self._tables: dict[tuple[int, float], int] = {}
+        self._table_list: list[NDArray[np.float64]] = []
+        self._table_stack = np.zeros((0, count, self.n))
         if basis is not None:
-            rows = [_point_rows(model, float(x), basis) for x in self.stations_m]
             self.index = np.broadcast_to(np.arange(self.n), (count, self.n))
-            self.h0 = np.array([r[0] for r in rows])  # (n_st, 3, n)
-            self.dh = np.array([r[1] for r in rows])
+            self.h0 = np.asarray(h0_all @ basis).reshape(count, 3, self.n)  # (n_st, 3, n)
+            self.dh = np.asarray(dh_all @ basis).reshape(count, 3, self.n)
             return
         # Full model: keep, per station, only the columns the operator touches.
         sparse_rows = []
-        for x in self.stations_m:
-            h0 = sp.csr_matrix(model.deck_point_operator(float(x), 0.0))
-            dh = sp.csr_matrix(model.deck_point_operator(float(x), 1.0)) - h0
+        for station in range(count):
+            h0 = h0_all[3 * station : 3 * station + 3]
+            dh = dh_all[3 * station : 3 * station + 3]
             cols = np.union1d(h0.indices, dh.indices)
             sparse_rows.append((cols, h0[:, cols].toarray(), dh[:, cols].toarray()))
         width = max(max(r[0].size for r in sparse_rows), 1)
@@ -102,43 +106,94 @@ class ContactTable:
             self.h0[station, :, : cols.size] = h0_cols
             self.dh[station, :, : cols.size] = dh_cols
 
+    def _offset_tables(
+        self, component: NDArray[np.intp], y_m: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+        """Tables ``H0[:, c] + y D[:, c]`` (n_pairs, n_st, n) for the distinct (component,
+        offset) pairs among the points (cached), and each point's pair."""
+        keys = np.stack([component.astype(np.float64), y_m])
+        unique, inverse = np.unique(keys, axis=1, return_inverse=True)
+        ids = np.empty(unique.shape[1], dtype=np.intp)
+        for u, (c, y) in enumerate(unique.T.tolist()):
+            key = (int(c), float(y))
+            if key not in self._tables:
+                self._tables[key] = len(self._table_list)
+                self._table_list.append(self.h0[:, key[0]] + key[1] * self.dh[:, key[0]])
+                self._table_stack = np.stack(self._table_list)
+            ids[u] = self._tables[key]
+        which = ids[inverse.reshape(-1)]
+        return self._table_stack, which
+
     def rows(
         self, x_m: NDArray[np.float64], y_m: NDArray[np.float64], component: NDArray[np.intp]
     ) -> ContactRows:
         """Operator rows for contact points (P,): stations, offsets, map component 0-2."""
-        x = np.asarray(x_m, dtype=np.float64).ravel()
-        y = np.asarray(y_m, dtype=np.float64).ravel()
-        comp = np.asarray(component, dtype=np.intp).ravel()
+        index, value, on = self.row_arrays(x_m, y_m, component)
+        return ContactRows(index, value, on, self.n, dense=self.dense)
+
+    def row_arrays(
+        self, x_m: NDArray[np.float64], y_m: NDArray[np.float64], component: NDArray[np.intp]
+    ) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.bool_]]:
+        """``index`` (..., k), ``value`` (..., k) and ``on_deck`` (...) of contact points of
+        any shape (...): the arrays of :meth:`rows`, elementwise in the points, so that a
+        block of time steps can be tabulated at once with the same values as step by step."""
+        x = np.asarray(x_m, dtype=np.float64)
+        shape = x.shape
+        x = x.ravel()
+        y = np.broadcast_to(np.asarray(y_m, dtype=np.float64), shape).ravel()
+        comp = np.broadcast_to(np.asarray(component, dtype=np.intp), shape).ravel()
         on = (x >= 0.0) & (x <= self.length_m)
         position = np.clip(x, 0.0, self.length_m) / self.step_m
         j = np.minimum(position.astype(np.intp), self.stations_m.size - 2)
         s = (position - j)[:, None]
+        if self.dense:
+            # H0 + y D per distinct (component, offset), tabulated once: the same numbers
+            # as forming them point by point, at a fraction of the memory traffic. The
+            # pairs are found on the offsets' and components' own (unbroadcast) shape.
+            y_own, comp_own = np.broadcast_arrays(
+                np.asarray(y_m, dtype=np.float64), np.asarray(component, dtype=np.intp)
+            )
+            table, which_own = self._offset_tables(comp_own.ravel(), y_own.ravel())
+            which = np.broadcast_to(which_own.reshape(y_own.shape), shape).ravel()
+            # Off the deck the rows are zero: only the points on it are interpolated.
+            value = np.zeros((x.size, self.n))
+            at = np.flatnonzero(on)
+            w, jj, ss = which[at], j[at], s[at]
+            value[at] = table[w, jj] * (1.0 - ss) + table[w, jj + 1] * ss
+            index = np.broadcast_to(self.index[0], value.shape)
+            return index.reshape(*shape, self.n), value.reshape(*shape, self.n), on.reshape(shape)
         weight_on = on[:, None].astype(np.float64)
         v0 = (self.h0[j, comp] + y[:, None] * self.dh[j, comp]) * (1.0 - s) * weight_on
         v1 = (self.h0[j + 1, comp] + y[:, None] * self.dh[j + 1, comp]) * s * weight_on
-        if self.dense:
-            return ContactRows(self.index[j], v0 + v1, on, self.n)
-        return ContactRows(
-            np.hstack([self.index[j], self.index[j + 1]]), np.hstack([v0, v1]), on, self.n
-        )
+        index = np.hstack([self.index[j], self.index[j + 1]])
+        value = np.hstack([v0, v1])
+        k = value.shape[1]
+        return index.reshape(*shape, k), value.reshape(*shape, k), on.reshape(shape)
 
 
 @dataclass(frozen=True)
 class ContactRows:
     """Rows of the contact operator for P points: ``index``/``value`` (P, k), ``on_deck``
-    (P,) and the number of unknowns ``n``. ``gather(u)`` is G u, ``scatter(f)`` is G^T f."""
+    (P,) and the number of unknowns ``n``. ``gather(u)`` is G u, ``scatter(f)`` is G^T f.
+    With ``dense`` (a modal basis: k = n and ``index`` is 0..n-1 in every row) both are
+    plain matrix products."""
 
     index: NDArray[np.intp]
     value: NDArray[np.float64]
     on_deck: NDArray[np.bool_]
     n: int
+    dense: bool = False
 
     def gather(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
         """Displacements (P,) of the contact points along their components."""
+        if self.dense:
+            return self.value @ u  # type: ignore[no-any-return]
         return np.einsum("pk,pk->p", self.value, u[self.index])
 
     def scatter(self, force: NDArray[np.float64]) -> NDArray[np.float64]:
         """Generalized load (n,) of point forces (P,) along the points' components."""
+        if self.dense:
+            return force @ self.value  # type: ignore[no-any-return]
         return np.bincount(  # type: ignore[return-value]
             self.index.ravel(), weights=(self.value * force[:, None]).ravel(), minlength=self.n
         )
@@ -160,17 +215,24 @@ class DeckLoadOperator:
         self.length_m = np.asarray(nodes.length_m, dtype=np.float64)
         length = float(model.deck_length_m)
         delta = 1.0e-3
-        blocks = []
-        for x in self.x_m:
-            h0 = model.deck_point_operator(float(x), 0.0)
-            d = model.deck_point_operator(float(x), 1.0) - h0
-            ahead = min(float(x) + delta, length)
-            behind = max(float(x) - delta, 0.0)
-            slope = (
-                model.deck_point_operator(ahead, 0.0) - model.deck_point_operator(behind, 0.0)
-            ) / (ahead - behind)
-            blocks.append(sp.vstack([h0, d[2], -slope[2], -d[0]]))
-        matrix = sp.vstack(blocks).tocsr()  # (6 n_nodes, n_dof), rows ux uy uz rx ry rz
+        count = self.x_m.size
+        h0 = _stacked_operators(model, self.x_m, 0.0)
+        d = _stacked_operators(model, self.x_m, 1.0) - h0
+        ahead = np.minimum(self.x_m + delta, length)
+        behind = np.maximum(self.x_m - delta, 0.0)
+        slope = sp.diags(np.repeat(1.0 / (ahead - behind), 3)) @ (
+            _stacked_operators(model, ahead, 0.0) - _stacked_operators(model, behind, 0.0)
+        )
+        # Per node: rows ux uy uz (from H0), rx = d(uz)/dy, ry = -d(uz)/dx, rz = -d(ux)/dy.
+        pick = 3 * np.arange(count)
+        order = np.empty(6 * count, dtype=np.intp)
+        stacked = sp.vstack([h0, d[pick + 2], -slope[pick + 2], -d[pick]]).tocsr()
+        for k in range(3):
+            order[k::6] = pick + k
+        order[3::6] = 3 * count + np.arange(count)
+        order[4::6] = 4 * count + np.arange(count)
+        order[5::6] = 5 * count + np.arange(count)
+        matrix = stacked[order].tocsr()  # (6 n_nodes, n_dof), rows ux uy uz rx ry rz
         if basis is not None:
             self._w: Any = np.asarray(matrix @ basis)
         else:

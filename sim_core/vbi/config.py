@@ -42,6 +42,13 @@ class SolverConfig(ConfigBase):
     contact_table_step_m: float = param(
         0.25, unit="m", doc="station step of the tabulated deck contact operator", gt=0.0
     )
+    input_block_steps: int = param(
+        200,
+        doc="steps whose time-only inputs (contact rows, road, vehicle wind, deck gusts) are "
+        "tabulated at once; 1 = step by step (same numbers, slower)",
+        ge=1,
+        le=100000,
+    )
     initial_state: str = param(
         "static",
         doc="bridge and vehicles start in static equilibrium under the t = 0 loads, or at rest",

@@ -34,13 +34,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import block_diag
 
 from sim_core.road.roughness import RoadProfile
 from sim_core.vbi.bridge import BridgeSubsystem, ContactRows, ContactTable, DeckLoadOperator
 from sim_core.vbi.config import SolverConfig
 from sim_core.vbi.errors import CouplingError, VbiError
 from sim_core.vbi.loads import DeckLoad, NoDeckLoad, VehicleLoad
-from sim_core.vehicle.model import DIRECTION_Z, GroupState, VehicleGroup
+from sim_core.vehicle.model import DIRECTION_Z, VehicleGroup
 
 
 @dataclass(frozen=True)
@@ -61,14 +62,47 @@ class StepReport:
     residual: float
 
 
+@dataclass(frozen=True)
+class _StepInputs:
+    """What depends only on time, tabulated for time indices ``first .. first + B - 1``.
+
+    ``index``/``value``/``on_deck``: contact rows (B, P, k), (B, P); per lane: road
+    elevation and rate under each contact (B, n_veh, n_e) and the body wind loads (B, n_veh,
+    6); deck gusts u, w (B, n_nodes) or None when the deck load has no batch form.
+    """
+
+    first: int
+    index: NDArray[np.intp]
+    value: NDArray[np.float64]
+    on_deck: NDArray[np.bool_]
+    elevation: list[NDArray[np.float64]]
+    rate: list[NDArray[np.float64]]
+    loads: list[NDArray[np.float64]]
+    deck_u: NDArray[np.float64] | None
+    deck_w: NDArray[np.float64] | None
+
+    @property
+    def last(self) -> int:
+        """The last time index held."""
+        return self.first + self.value.shape[0] - 1
+
+
 class CoupledSolver:
     """Bridge and vehicles iterated on the contact forces each Newmark step.
+
+    Everything that depends only on time (the contact rows at the vehicles' known
+    stations, the road under every wheel, the vehicles' wind loads and the deck's gusts) is
+    tabulated for a block of up to ``block_steps`` steps at once, by the same elementwise
+    operations as step by step (a test checks that the block size does not change a bit).
 
     Args:
         bridge: the bridge subsystem (full or modal).
         lanes: vehicle groups with their roads and wind loads.
         config: tolerance, iteration limit, cable update interval, table step.
         deck_load: aerodynamic loads on the deck (default: none).
+        last_index: the last time index the run reaches (blocks stop there; None: no
+            limit).
+        block_steps: steps tabulated at once (1 = step by step).
     """
 
     def __init__(
@@ -78,6 +112,8 @@ class CoupledSolver:
         config: SolverConfig,
         *,
         deck_load: DeckLoad | None = None,
+        last_index: int | None = None,
+        block_steps: int = 200,
     ) -> None:
         self.bridge = bridge
         self.lanes = list(lanes)
@@ -88,12 +124,21 @@ class CoupledSolver:
                     f"vehicle time step {lane.group.dt_s} s differs from the bridge's "
                     f"{bridge.dt_s} s"
                 )
+        if block_steps < 1:
+            raise VbiError(f"block_steps = {block_steps!r} must be >= 1")
         self.table = ContactTable(bridge.model, bridge.basis, config.contact_table_step_m)
         self.deck = DeckLoadOperator(bridge.model, bridge.basis)
         self.deck_load: DeckLoad = deck_load or NoDeckLoad(self.deck.n_nodes)
         self.t_s = 0.0
         self.step_index = 0
+        self.last_index = last_index
+        self.block_steps = int(block_steps)
         self._sizes = [lane.group.n_contacts for lane in self.lanes]
+        self._slices = []
+        start = 0
+        for size in self._sizes:
+            self._slices.append(slice(start, start + size))
+            start += size
         self._components = (
             np.concatenate(
                 [np.tile(lane.group.model.direction, lane.group.n_vehicles) for lane in self.lanes]
@@ -101,96 +146,113 @@ class CoupledSolver:
             if self.lanes
             else np.zeros(0, dtype=np.intp)
         )
-        self._rows = self._contact_rows(0.0)
+        groups = [lane.group for lane in self.lanes]
+        self._k = _flat([np.tile(g.model.element_stiffness, g.n_vehicles) for g in groups])
+        self._c = _flat([np.tile(g.model.element_damping, g.n_vehicles) for g in groups])
+        # z -> z S of every vehicle at once (block diagonal over the vehicles, flat order).
+        blocks = [g.force_feedback.T for g in groups for _ in range(g.n_vehicles)]
+        self._feedback = block_diag(*blocks) if blocks else np.zeros((0, 0))
+        self._inputs: _StepInputs | None = None
+        self._batch_deck = hasattr(self.deck_load, "gusts") and hasattr(
+            self.deck_load, "forces_from_gusts"
+        )
+        self._rows: ContactRows | None = None  # set by initialise (it reads the t = 0 wind)
         self.last_forces = np.zeros(self._components.size)
         self._next_cable_update_s = config.cable_update_interval_s
         self._has_cables = getattr(bridge.model, "n_cables", 0) > 0
 
-    # -- geometry --------------------------------------------------------------------------
-    def _contact_rows(self, t_s: float) -> ContactRows:
-        xs, ys = [], []
-        for lane in self.lanes:
-            x, y = lane.group.contact_points(t_s)
-            xs.append(x.ravel())
-            ys.append(y.ravel())
-        x = np.concatenate(xs) if xs else np.zeros(0)
-        y = np.concatenate(ys) if ys else np.zeros(0)
-        return self.table.rows(x, y, self._components)
-
-    def _road(self, t_s: float) -> tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]:
-        elevation, rate = [], []
+    # -- time-only inputs ------------------------------------------------------------------
+    def _tabulate(self, first: int, last: int) -> _StepInputs:
+        """Inputs for time indices first..last (see :class:`_StepInputs`)."""
+        dt = self.bridge.dt_s
+        times = np.arange(first, last + 1, dtype=np.float64) * dt
+        xs, ys, elevation, rate, loads = [], [], [], [], []
         for lane in self.lanes:
             group = lane.group
-            x, _ = group.contact_points(t_s)
-            track = np.broadcast_to(np.maximum(group.model.track, 0), x.shape)
-            h, slope = lane.road.sample(x, track)
+            x = group.start_x_m[None, :] + group.speed_mps * times[:, None]  # (B, n_veh)
+            cx = x[:, :, None] + group.model.x_offset_m[None, None, :]
+            cy = np.broadcast_to(group.lane_offset_m + group.model.y_offset_m, cx.shape[1:])
+            xs.append(cx.reshape(times.size, -1))
+            ys.append(cy.reshape(-1))
+            track = np.broadcast_to(np.maximum(group.model.track, 0), cx.shape)
+            h, slope = lane.road.sample(cx, track)
             vertical = group.model.direction == DIRECTION_Z
             elevation.append(np.where(vertical, h, 0.0))
             rate.append(np.where(vertical, slope * group.speed_mps, 0.0))
-        return elevation, rate
+            loads.append(_vehicle_loads_many(lane.wind, times, x, group.speed_mps))
+        x_all = np.concatenate(xs, axis=1) if xs else np.zeros((times.size, 0))
+        y_all = np.concatenate(ys) if ys else np.zeros(0)  # offsets are constant in time
+        index, value, on = self.table.row_arrays(x_all, y_all, self._components)
+        deck_u = deck_w = None
+        if self._batch_deck:
+            deck_u, deck_w = self.deck_load.gusts(times)  # type: ignore[attr-defined]
+        return _StepInputs(first, index, value, on, elevation, rate, loads, deck_u, deck_w)
 
-    def _split(self, values: NDArray[np.float64]) -> list[NDArray[np.float64]]:
-        out, start = [], 0
-        for lane, size in zip(self.lanes, self._sizes, strict=True):
-            out.append(values[start : start + size].reshape(lane.group.n_vehicles, -1))
-            start += size
-        return out
+    def _inputs_at(self, i: int) -> tuple[_StepInputs, int]:
+        """The block holding time index i (tabulating a new one if needed), and the row."""
+        block = self._inputs
+        if block is None or not block.first <= i <= block.last:
+            last = i + self.block_steps - 1
+            if self.last_index is not None:
+                last = max(min(last, self.last_index), i)
+            last = min(last, self._wind_limit_index(i))
+            block = self._inputs = self._tabulate(i, last)
+        return block, i - block.first
 
-    def _vehicle_loads(self, t_s: float) -> list[NDArray[np.float64]]:
-        return [
-            lane.wind.vehicle_forces(t_s, lane.group.positions_m(t_s), lane.group.speed_mps)
-            for lane in self.lanes
-        ]
+    def _wind_limit_index(self, i: int) -> int:
+        """The last time index (>= i) whose wind the loads can already serve."""
+        horizons = [getattr(lane.wind, "horizon_s", None) for lane in self.lanes]
+        horizons.append(getattr(self.deck_load, "horizon_s", None))
+        known = [h() for h in horizons if h is not None]
+        if not known:
+            return i + self.block_steps
+        return max(i, int(np.floor(min(known) / self.bridge.dt_s + 1e-9)))
 
-    def _deck_wind(self, t_s: float) -> NDArray[np.float64]:
-        state = self.bridge.state
-        forces = self.deck_load.deck_forces(
-            t_s, self.deck.kinematics(state.u), self.deck.kinematics(state.v)
+    def rows_at(self, i: int) -> ContactRows:
+        """Contact rows at time index i."""
+        block, r = self._inputs_at(i)
+        return ContactRows(
+            block.index[r], block.value[r], block.on_deck[r], self.table.n, dense=self.table.dense
         )
+
+    def _road_at(self, i: int) -> tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]:
+        block, r = self._inputs_at(i)
+        return [e[r] for e in block.elevation], [e[r] for e in block.rate]
+
+    def _loads_at(self, i: int) -> list[NDArray[np.float64]]:
+        block, r = self._inputs_at(i)
+        return [load[r] for load in block.loads]
+
+    def _deck_wind_at(
+        self, i: int, u: NDArray[np.float64], v: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Generalized deck wind load (n,) at time index i for the deck state (u, v)."""
+        displacement, velocity = self.deck.kinematics(u), self.deck.kinematics(v)
+        block, r = self._inputs_at(i)
+        if block.deck_u is not None and block.deck_w is not None:
+            forces = self.deck_load.forces_from_gusts(  # type: ignore[attr-defined]
+                block.deck_u[r], block.deck_w[r], displacement, velocity
+            )
+        else:
+            forces = self.deck_load.deck_forces(i * self.bridge.dt_s, displacement, velocity)
         return self.deck.load(forces)
 
-    def _vehicle_response(
-        self,
-        u: NDArray[np.float64],
-        v: NDArray[np.float64],
-        rows: ContactRows,
-        previous: ContactRows,
-        road: tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]],
-        loads: list[NDArray[np.float64]],
-        dt_s: float,
-    ) -> tuple[list[GroupState], NDArray[np.float64], NDArray[np.float64]]:
-        deck_r = rows.gather(u)
-        deck_rate = rows.gather(v) + (deck_r - previous.gather(u)) / dt_s
-        states, forces, contact = [], [], []
-        for lane, r, rr, h, hr, load in zip(
-            self.lanes,
-            self._split(deck_r),
-            self._split(deck_rate),
-            road[0],
-            road[1],
-            loads,
-            strict=True,
-        ):
-            state, element = lane.group.trial(r + h, rr + hr, load)
-            states.append(state)
-            forces.append(lane.group.road_forces(element, load).ravel())
-            contact.append((r + h).ravel())
-        flat = np.concatenate(forces) if forces else np.zeros(0)
-        return states, flat, np.concatenate(contact) if contact else np.zeros(0)
+    def _split(self, values: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+        return [
+            values[part].reshape(lane.group.n_vehicles, -1)
+            for lane, part in zip(self.lanes, self._slices, strict=True)
+        ]
 
     # -- initial state ---------------------------------------------------------------------
     def initialise(self) -> None:
         """Bridge and vehicles at t = 0: static equilibrium under the t = 0 loads (default)
         or, with ``initial_state = "rest"``, the bridge undeformed and the vehicles static on
         it."""
-        rows = self._rows
-        road = self._road(0.0)
-        loads = self._vehicle_loads(0.0)
-        wind = self.deck.load(
-            self.deck_load.deck_forces(
-                0.0, np.zeros((self.deck.n_nodes, 6)), np.zeros((self.deck.n_nodes, 6))
-            )
-        )
+        rows = self._rows = self.rows_at(0)
+        road = self._road_at(0)
+        loads = self._loads_at(0)
+        zeros = np.zeros(self.bridge.n)
+        wind = self._deck_wind_at(0, zeros, zeros)
         u = np.zeros(self.bridge.n)
         previous = np.zeros(self._components.size)
         for _ in range(self.config.max_iterations):
@@ -218,31 +280,53 @@ class CoupledSolver:
 
     # -- stepping --------------------------------------------------------------------------
     def step(self) -> StepReport:
-        """Advance one time step; returns the number of vehicle solves and the residual."""
+        """Advance one time step; returns the number of vehicle solves and the residual.
+
+        Per step the vehicles' right-hand sides without the contact terms and the road
+        forces' constant part (static wheel loads, wind yaw couple) are formed once; each
+        iteration then adds only what depends on the contact motion.
+        """
         cfg = self.config
         dt = self.bridge.dt_s
-        t1 = (self.step_index + 1) * dt
-        rows = self._contact_rows(t1)
+        k1 = self.step_index + 1
+        t1 = k1 * dt
         previous_rows = self._rows
-        road = self._road(t1)
-        loads = self._vehicle_loads(t1)
-        self.bridge.begin_step(self._deck_wind(self.t_s))
+        if previous_rows is None:
+            raise VbiError("CoupledSolver.step() before initialise()")
+        self.bridge.begin_step(
+            self._deck_wind_at(self.step_index, self.bridge.state.u, self.bridge.state.v)
+        )
+        rows = self.rows_at(k1)
+        elevation, rate = self._road_at(k1)
+        loads = self._loads_at(k1)
+        # The vehicles' response is affine in z = k r + c r' (VehicleGroup.response_terms):
+        # the road forces are g0 - z + S z, with S block diagonal over the vehicles.
+        terms = [
+            lane.group.response_terms(load) for lane, load in zip(self.lanes, loads, strict=True)
+        ]
+        road_z = self._k * _flat(elevation) + self._c * _flat(rate)
+        g0 = _flat([constant - f0 for _, f0, constant in terms])
         u = self.bridge.predict()
-        on_deck = rows.on_deck
+        on_deck = np.flatnonzero(rows.on_deck)
+        any_on_deck = on_deck.size > 0
         forces_prev: NDArray[np.float64] | None = None
         residual = 0.0
         iterations = 0
         while True:
             iterations += 1
             v = self.bridge.velocity_of(u)
-            states, forces, _ = self._vehicle_response(u, v, rows, previous_rows, road, loads, dt)
-            if not on_deck.any():
+            deck_r = rows.gather(u)
+            deck_rate = rows.gather(v) + (deck_r - previous_rows.gather(u)) / dt
+            z = self._k * deck_r + self._c * deck_rate + road_z
+            forces = g0 - z + self._feedback @ z
+            if not any_on_deck:
                 # No wheel on the deck: the vehicles do not depend on the bridge.
                 u = self.bridge.trial(np.zeros(self.bridge.n))
                 break
             if forces_prev is not None:
-                scale = np.linalg.norm(forces[on_deck])
-                residual = float(np.linalg.norm((forces - forces_prev)[on_deck]) / scale)
+                on = forces[on_deck]
+                change = on - forces_prev[on_deck]
+                residual = float(np.sqrt(change @ change) / np.sqrt(on @ on))
                 if residual < cfg.coupling_tolerance:
                     break
             if iterations >= cfg.max_iterations:
@@ -254,12 +338,16 @@ class CoupledSolver:
                 )
             u = self.bridge.trial(rows.scatter(forces))
             forces_prev = forces
+        states = [
+            lane.group.commit_response(q0, z[part].reshape(lane.group.n_vehicles, -1))
+            for lane, part, (q0, _, _) in zip(self.lanes, self._slices, terms, strict=True)
+        ]
         self.bridge.commit(u)
         for lane, state in zip(self.lanes, states, strict=True):
             lane.group.state = state
         self._rows = rows
         self.last_forces = forces
-        self.step_index += 1
+        self.step_index = k1
         self.t_s = t1
         if (
             self._has_cables
@@ -277,4 +365,24 @@ class CoupledSolver:
 
     def contact_displacement(self) -> NDArray[np.float64]:
         """Deck displacement (P,) at every contact point along its component, now."""
+        if self._rows is None:
+            raise VbiError("CoupledSolver.contact_displacement() before initialise()")
         return self._rows.gather(self.bridge.state.u)
+
+
+def _flat(parts: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """The arrays raveled and joined in lane order (empty for no lanes)."""
+    return np.concatenate([np.ravel(p) for p in parts]) if parts else np.zeros(0)
+
+
+def _vehicle_loads_many(
+    load: VehicleLoad, t_s: NDArray[np.float64], x_m: NDArray[np.float64], speed_mps: float
+) -> NDArray[np.float64]:
+    """Wind loads (B, n_veh, 6) at times t_s (B,) and stations x_m (B, n_veh): the load's
+    batch form if it has one, else step by step."""
+    many = getattr(load, "vehicle_forces_many", None)
+    if many is not None:
+        return np.asarray(many(t_s, x_m, speed_mps), dtype=np.float64)
+    return np.stack(
+        [load.vehicle_forces(float(t), x, speed_mps) for t, x in zip(t_s, x_m, strict=True)]
+    )

@@ -1,7 +1,11 @@
 """Load interfaces of the coupled solver: aerodynamic loads on the deck and on vehicles.
 
 The solver asks for loads only through these two protocols, so that tests can feed any
-load and the wind package (:mod:`sim_core.wind`) plugs in through small adapters.
+load and the wind package (:mod:`sim_core.wind`) plugs in through small adapters. A load
+may also offer the batch forms that the solver then uses to tabulate a block of steps at
+once: ``vehicle_forces_many(t_s (B,), x_m (B, n), speed_mps) -> (B, n, 6)`` for a vehicle
+load, and ``gusts(t_s (B,))`` with ``forces_from_gusts(u, w, displacement, velocity)`` for a
+deck load (:mod:`sim_core.vbi.wind_loads`); they must equal the step-by-step calls.
 """
 
 from __future__ import annotations
@@ -56,6 +60,12 @@ class NoDeckLoad:
 
 class NoVehicleLoad:
     """Calm air around the vehicles."""
+
+    def vehicle_forces_many(
+        self, t_s: NDArray[np.float64], x_m: NDArray[np.float64], speed_mps: float
+    ) -> NDArray[np.float64]:
+        """Zero loads (B, n, 6) for stations x_m (B, n)."""
+        return np.zeros((*np.asarray(x_m).shape, 6))
 
     def vehicle_forces(
         self, t_s: float, x_m: NDArray[np.float64], speed_mps: float

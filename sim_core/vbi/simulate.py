@@ -284,7 +284,14 @@ class CrossingSimulation:
                         traffic_wind,
                     )
                 )
-        self.solver = CoupledSolver(self.bridge, lanes, solver_cfg, deck_load=deck_load)
+        self.solver = CoupledSolver(
+            self.bridge,
+            lanes,
+            solver_cfg,
+            deck_load=deck_load,
+            last_index=self.n_steps,
+            block_steps=solver_cfg.input_block_steps,
+        )
         self.imu = ImuModel(scenario.imu, scenario.rng("imu"))
         names_ = self.car_model.dof_names
         self._sway = names_.index("y") if "y" in names_ else -1

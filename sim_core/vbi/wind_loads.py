@@ -8,12 +8,14 @@ holds the end station's value beyond the deck, i.e. on the approach road).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
 from sim_core.wind.config import VehicleAeroConfig, WindConfig
-from sim_core.wind.deck import deck_nodal_forces
-from sim_core.wind.field import SampledWindField
+from sim_core.wind.deck import buffeting_nodal_forces, deck_nodal_forces
+from sim_core.wind.field import SampledWindField, WindSample
 from sim_core.wind.vehicle import vehicle_aero_loads
 
 
@@ -38,19 +40,55 @@ class FieldDeckLoad:
         self.config = config
         self.x_m = np.asarray(x_m, dtype=np.float64)
         self.tributary_m = np.asarray(tributary_m, dtype=np.float64)
+        # The checks of deck_nodal_forces, once (a bad input raises here).
+        zeros = np.zeros(self.x_m.size)
+        deck_nodal_forces(
+            tributary_m=self.tributary_m, gust=WindSample(zeros, zeros, zeros), config=config
+        )
+
+    def horizon_s(self) -> float:
+        """The latest time the field can serve now, s (:func:`field_horizon_s`)."""
+        return field_horizon_s(self.field)
 
     def deck_forces(
         self, t_s: float, displacement: NDArray[np.float64], velocity: NDArray[np.float64]
     ) -> NDArray[np.float64]:
         """Nodal forces (n_nodes, 6) in map axes at time t_s for the deck's motion."""
-        gust = self.field.sample(np.full(self.x_m.shape, t_s), self.x_m)
-        return deck_nodal_forces(
-            tributary_m=self.tributary_m,
-            gust=gust,
-            config=self.config,
-            displacement=displacement,
-            velocity=velocity,
+        u, w = self.gusts(np.array([t_s]))
+        return self.forces_from_gusts(u[0], w[0], displacement, velocity)
+
+    def gusts(self, t_s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Gusts u and w (B, n_nodes) at the nodes at times t_s (B,), m/s (elementwise in
+        time, so a block of steps gets the values of step-by-step sampling)."""
+        t = np.asarray(t_s, dtype=np.float64).reshape(-1, 1)
+        gust = self.field.sample(t, self.x_m[None, :])
+        return gust.u, gust.w
+
+    def forces_from_gusts(
+        self,
+        u_mps: NDArray[np.float64],
+        w_mps: NDArray[np.float64],
+        displacement: NDArray[np.float64],
+        velocity: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """Nodal forces (n_nodes, 6) for gusts (n_nodes,) from :meth:`gusts` (the
+        arrays come from the solver, checked here once: see ``buffeting_nodal_forces``)."""
+        if not self.config.enabled:
+            return np.zeros((self.x_m.size, 6))
+        return buffeting_nodal_forces(
+            self.tributary_m, u_mps, w_mps, self.config, displacement, velocity
         )
+
+
+def field_horizon_s(field: Any) -> float:
+    """The latest time a wind source can serve, s: a sampled field's last sample; for a
+    live :class:`~sim_core.vbi.wind_stream.WindStream`, one field step before its latest
+    row (as the simulator node waits, so that a query on a grid time uses the same two
+    rows as in a pre-generated field)."""
+    covered = getattr(field, "covered_until_s", None)
+    if covered is not None:
+        return float(covered) - float(field.dt_s)
+    return float(field.t_end_s)
 
 
 class FieldVehicleLoad:
@@ -63,12 +101,24 @@ class FieldVehicleLoad:
         self.aero = aero
         self.air_density_kgpm3 = air_density_kgpm3
 
+    def horizon_s(self) -> float:
+        """The latest time the field can serve now, s (:func:`field_horizon_s`)."""
+        return field_horizon_s(self.field)
+
     def vehicle_forces(
         self, t_s: float, x_m: NDArray[np.float64], speed_mps: float
     ) -> NDArray[np.float64]:
         """(Fx, Fy, Fz, Mx, My, Mz) (n, 6) FLU at the mass centres of vehicles at x_m."""
         x = np.asarray(x_m, dtype=np.float64)
-        wind = self.field.velocity_map(np.full(x.shape, t_s), x)
+        return self.vehicle_forces_many(np.array([t_s]), x[None, :], speed_mps)[0]
+
+    def vehicle_forces_many(
+        self, t_s: NDArray[np.float64], x_m: NDArray[np.float64], speed_mps: float
+    ) -> NDArray[np.float64]:
+        """The loads (B, n, 6) for times t_s (B,) and stations x_m (B, n), elementwise."""
+        x = np.asarray(x_m, dtype=np.float64)
+        t = np.broadcast_to(np.asarray(t_s, dtype=np.float64).reshape(-1, 1), x.shape)
+        wind = self.field.velocity_map(t, x)
         loads = vehicle_aero_loads(
             np.full(x.shape, speed_mps),
             wind,

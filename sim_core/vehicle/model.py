@@ -283,6 +283,12 @@ class VehicleGroup:
         dt = self.dt_s
         effective = model.stiffness + (2.0 / dt) * model.damping + (4.0 / dt**2) * model.mass
         self._effective_inverse = np.linalg.inv(effective)
+        a = model.body_vectors
+        # Closed form of one step for given contact motion (see response_terms).
+        self._contact_to_q = a @ self._effective_inverse.T  # P (n_e, n)
+        self._damping_map = a.T * model.element_damping  # A^T diag(c) (n, n_e)
+        self._q_to_force = a.T * model.element_stiffness + (2.0 / dt) * self._damping_map  # R
+        self.force_feedback = self._contact_to_q @ self._q_to_force  # S = P R (n_e, n_e)
 
     @property
     def n_contacts(self) -> int:
@@ -323,14 +329,40 @@ class VehicleGroup:
         Returns:
             The new state and the element forces on the body f_e (n_veh, n_e) N.
         """
+        base, _ = self.step_terms(body_load)
+        return self.trial_from_terms(base, contact, contact_rate)
+
+    def step_terms(
+        self, body_load: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The parts of a step that do not depend on the contact motion: the Newmark
+        right-hand side without the contact term, ``Q_wind + M (4/dt^2 q + 4/dt q' + q'') +
+        C (2/dt q + q')`` (n_veh, n), and the road force's constant part ``-W_e`` plus the
+        wind yaw couple (n_veh, n_e) (see :meth:`road_forces`), for the body load
+        (n_veh, 6) of the step's end."""
         m = self.model
         dt = self.dt_s
         s = self.state
-        rhs = (
+        base = (
             body_load @ m.wind_map.T
-            + (contact * m.element_stiffness + contact_rate * m.element_damping) @ m.body_vectors
             + (4.0 / dt**2 * s.q + 4.0 / dt * s.v + s.a) @ m.mass.T
             + (2.0 / dt * s.q + s.v) @ m.damping.T
+        )
+        return base, body_load[:, 5:6] * m.yaw_map - m.static_load_n
+
+    def trial_from_terms(
+        self,
+        base: NDArray[np.float64],
+        contact: NDArray[np.float64],
+        contact_rate: NDArray[np.float64],
+    ) -> tuple[GroupState, NDArray[np.float64]]:
+        """:meth:`trial` with the step's constant right-hand side ``base`` from
+        :meth:`step_terms`: ``(K + 2/dt C + 4/dt^2 M) q = base + A^T (k r + c r')``."""
+        m = self.model
+        dt = self.dt_s
+        s = self.state
+        rhs = base + (contact * m.element_stiffness + contact_rate * m.element_damping) @ (
+            m.body_vectors
         )
         q = rhs @ self._effective_inverse.T
         v = 2.0 / dt * (q - s.q) - s.v
@@ -339,6 +371,39 @@ class VehicleGroup:
             contact_rate - v @ m.body_vectors.T
         )
         return GroupState(q, v, a), forces
+
+    def response_terms(
+        self, body_load: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """One step's vehicle response to contact motion in closed form (linear in it).
+
+        With ``z = k r + c r'`` (n_veh, n_e) at the step's end, Newmark gives
+        ``q = q0 + z P`` with ``q0 = base E^-T`` (``base`` of :meth:`step_terms`, E the
+        effective matrix, ``P = A E^-T``) and the element forces of :meth:`trial`,
+        ``f = k (r - A q) + c (r' - A q')`` with ``q' = 2/dt (q - q_n) - q'_n``, become
+        ``f = z - z S + f0`` with ``S = P R``, ``R = A^T diag(k) + 2/dt A^T diag(c)``
+        (:attr:`force_feedback`) and ``f0 = -q0 R + (2/dt q_n + q'_n) A^T diag(c)``.
+
+        Returns:
+            q0 (n_veh, n), f0 (n_veh, n_e) and the road force's constant part (n_veh, n_e)
+            (static wheel loads and wind yaw couple, as in :meth:`step_terms`), so that the
+            force on the road is ``constant - f``; :meth:`commit_response` turns the
+            converged z into the new state.
+        """
+        base, constant = self.step_terms(body_load)
+        q0 = base @ self._effective_inverse.T
+        s = self.state
+        f0 = (2.0 / self.dt_s * s.q + s.v) @ self._damping_map - q0 @ self._q_to_force
+        return q0, f0, constant
+
+    def commit_response(self, q0: NDArray[np.float64], z: NDArray[np.float64]) -> GroupState:
+        """The state at the step's end for ``z = k r + c r'`` (see :meth:`response_terms`)."""
+        dt = self.dt_s
+        s = self.state
+        q = q0 + z @ self._contact_to_q
+        v = 2.0 / dt * (q - s.q) - s.v
+        a = 4.0 / dt**2 * (q - s.q) - 4.0 / dt * s.v - s.a
+        return GroupState(q, v, a)
 
     def road_forces(
         self, element_forces: NDArray[np.float64], body_load: NDArray[np.float64]

@@ -119,9 +119,24 @@ def deck_nodal_forces(
         raise WindInputError(f"gust.u and gust.w must have shape ({n},), got {u.shape}, {w.shape}")
     disp = _node_array("displacement", displacement, n)
     vel = _node_array("velocity", velocity, n)
-    forces = np.zeros((n, 6))
     if not config.enabled:
-        return forces
+        return np.zeros((n, 6))
+    return buffeting_nodal_forces(length, u, w, config, disp, vel)
+
+
+def buffeting_nodal_forces(
+    tributary_m: FloatArray,
+    u_mps: FloatArray,
+    w_mps: FloatArray,
+    config: WindConfig,
+    displacement: FloatArray,
+    velocity: FloatArray,
+) -> FloatArray:
+    """:func:`deck_nodal_forces` without its input checks (the solver's inner loop calls
+    it each step with arrays it has checked once): tributary lengths (n,), gusts u, w
+    (n,), nodal displacement and velocity (n, 6), all float arrays; returns (n, 6)."""
+    length, u, w, disp, vel = tributary_m, u_mps, w_mps, displacement, velocity
+    forces = np.zeros((length.size, 6))
     deck = config.deck
     s = config.direction_sign
     theta_nu = -s * disp[:, 3]
