@@ -18,11 +18,22 @@
    agreement is on the deck node nearest mid main span.
 2. Wind field: :class:`SpectralWindGenerator` against pyconturb 2.7.4 (``nf_chunk=64``,
    one BLAS thread for both), u only, the same 50 points 10 m apart on a line normal to
-   the wind, 600 s at 20 Hz, V = 20 m/s at z = 30 m, both timed from configuration to
-   the sampled field. The models differ slightly: this project uses the seed's Kaimal
-   form (eq. 9a, sigma_u^2 = 6 u*^2 over the simulated band) and the exponential
-   coherence exp(-7 n l / V) (eq. 10b); pyconturb uses the IEC 61400-1 Kaimal spectrum
-   (length scale 8.1 Lambda_1, scaled to the same sigma_u = sqrt(6) u*) and the IEC coherence
+   the wind, 600 s at 20 Hz, V = 20 m/s at z = 30 m, all timed from configuration to
+   the sampled field (ours: the generator's setup, which also draws w's table, and the
+   FFT of u). Ours runs twice: ``frequency_indexing = "double"`` (the default, Deodatis
+   1996: a shifted comb per Cholesky column, each sample ergodic over its period of
+   50 x 600 s; about N_s^2 / 2 FFTs) and ``"single"`` (one comb k / T, k = 1 .. N_f, for
+   every point, the Markov recursion for the coherence, one real FFT per point; period
+   600 s). pyconturb is single-indexed too (comb k / T, a Cholesky factor per frequency,
+   one inverse FFT per point), so "single against pyconturb" is the comparison at equal
+   statistics (the same ensemble statistics and the same per-sample properties; the
+   double-indexed field gives more: ergodic samples and a 50 times longer period). As a
+   cheap check that the three fields carry the same energy, the rms over points of each
+   point's sample std of u is printed next to the target (one seed each). The models
+   differ slightly: this project uses the seed's Kaimal form (eq. 9a, sigma_u^2 = 6 u*^2
+   over the simulated band) and the exponential coherence exp(-7 n l / V) (eq. 10b);
+   pyconturb uses the IEC 61400-1 Kaimal spectrum (length scale 8.1 Lambda_1, scaled to
+   the same sigma_u = sqrt(6) u*) and the IEC coherence
    exp(-12 sqrt((n l / V)^2 + (0.12 l / L_c)^2)). The work (points x frequencies x
    steps) is the same; only the spectral values differ.
 
@@ -59,7 +70,7 @@ from sim_core.vbi.bridge import BridgeSubsystem, DeckLoadOperator
 from sim_core.vbi.config import SolverConfig
 from sim_core.wind.config import WindConfig
 from sim_core.wind.field import SpectralWindGenerator
-from sim_core.wind.spectra import shear_velocity
+from sim_core.wind.spectra import cell_variances, shear_velocity
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tests.sim_core.openseespy_models import define_beams, define_frame, load_openseespy
@@ -70,6 +81,9 @@ DT_S = 0.005
 STEPS = 6000
 WIND_FLAG = "--wind-only"
 REPEATS = 3
+#: Runs of the single-indexed generator (about 20 ms each): more than REPEATS, so that
+#: its best time is as little disturbed by other load as the longer runs' best of 3.
+FAST_REPEATS = 15
 T = TypeVar("T")
 WIND = WindConfig(x_end_m=490.0, n_points=50, sample_rate_hz=20.0, period_s=600.0)
 
@@ -296,22 +310,58 @@ def _best_of(repeats: int, action: Callable[[], T]) -> tuple[T, float]:
     return result, min(times)
 
 
+def _point_std(values: FloatArray) -> tuple[float, float, float]:
+    """(rms over points, min, max) of each point's sample std over time, m/s;
+    ``values`` has shape (steps, points)."""
+    per_point = np.std(values, axis=0)
+    return float(np.sqrt(np.mean(per_point**2))), float(per_point.min()), float(per_point.max())
+
+
+def _std_text(values: FloatArray) -> str:
+    rms, low, high = _point_std(values)
+    return f"{rms:.3f} m/s (points {low:.2f} .. {high:.2f})"
+
+
 def _wind() -> None:
     steps = round(WIND.period_s * WIND.sample_rate_hz)
+    single = WIND.replace(frequency_indexing="single")
 
-    def ours() -> FloatArray:
-        generator = SpectralWindGenerator(WIND, np.random.default_rng(1))
-        return generator.component("u", 0, steps)
+    def ours(config: WindConfig) -> Callable[[], FloatArray]:
+        def run() -> FloatArray:
+            generator = SpectralWindGenerator(config, np.random.default_rng(1))
+            return generator.component("u", 0, steps)
 
-    field, ours_s = _best_of(REPEATS, ours)
+        return run
+
+    field, ours_s = _best_of(REPEATS, ours(WIND))
+    field_single, single_s = _best_of(FAST_REPEATS, ours(single))
+    generator = SpectralWindGenerator(single, np.random.default_rng(1))
+    edges = np.arange(generator.n_frequencies + 1) * generator.frequency_step_hz
+    target_std = float(
+        np.sqrt(
+            np.sum(
+                cell_variances(
+                    "u",
+                    edges,
+                    mean_speed_mps=WIND.mean_speed_mps,
+                    height_m=WIND.height_m,
+                    shear_velocity_mps=generator.shear_velocity_mps,
+                )
+            )
+        )
+    )
     print(
         f"wind field: {WIND.n_points} points {WIND.stations_m[1] - WIND.stations_m[0]:g} m apart, "
         f"u only, {WIND.period_s:g} s at {WIND.sample_rate_hz:g} Hz ({steps} steps), "
         f"V = {WIND.mean_speed_mps:g} m/s at z = {WIND.height_m:g} m"
     )
     print(
-        f"  sim_core SpectralWindGenerator    {ours_s:8.3f} s (best of {REPEATS}, setup and FFT; "
-        f"std u {np.std(field):.2f} m/s; Kaimal eq. 9a, exp(-7 n l / V) coherence)"
+        f"  sim_core, double-indexed          {ours_s:8.3f} s (best of {REPEATS}, setup and FFT; "
+        "Deodatis 1996, period 50 T; Kaimal eq. 9a, exp(-7 n l / V) coherence)"
+    )
+    print(
+        f"  sim_core, single-indexed          {single_s:8.3f} s (best of {FAST_REPEATS}, setup "
+        "and FFT; comb k / T, Markov recursion, one irfft per point, period T)"
     )
     try:
         from pyconturb import gen_spat_grid, gen_turb
@@ -319,6 +369,9 @@ def _wind() -> None:
         from pyconturb.wind_profiles import constant_profile
     except ImportError:
         print("  pyconturb not installed: skipped")
+        print(f"  std u, rms over points: target {target_std:.3f} m/s")
+        print(f"    sim_core single  {_std_text(field_single)}")
+        print(f"    sim_core double  {_std_text(field)}")
         return
     y = np.asarray(WIND.stations_m)
     # pyconturb scales its spectrum to a given sigma: the seed's 6 u*^2 (eq. 9a).
@@ -345,13 +398,28 @@ def _wind() -> None:
     values = np.asarray(turb.to_numpy(), dtype=np.float64)
     print(
         f"  pyconturb 2.7.4 gen_turb          {theirs_s:8.3f} s (best of {REPEATS}, nf_chunk = "
-        f"64, 1 BLAS thread; std u {float(np.std(values - values.mean(axis=0))):.2f} m/s; "
-        f"IEC Kaimal scaled to sigma_u {sigma_u:.2f} m/s, IEC coherence)"
+        "64, 1 BLAS thread; single-indexed; IEC Kaimal scaled to sigma_u "
+        f"{sigma_u:.2f} m/s, IEC coherence)"
     )
     print(
-        f"  ratio sim_core / pyconturb        {theirs_s / ours_s:8.1f} x"
-        "   (the issue asks >= 20 x; spectra and coherence differ: see the docstring)"
+        f"  speed-up, single / pyconturb      {theirs_s / single_s:8.1f} x"
+        "   <- at equal statistics (both single-indexed; the issue asks >= 20 x)"
     )
+    print(
+        f"  speed-up, double / pyconturb      {theirs_s / ours_s:8.1f} x"
+        "   (double indexing gives more: ergodic samples, period 50 T)"
+    )
+    print(
+        "  std u, rms over points of each point's sample std over 600 s (one seed each; "
+        "a seed's value scatters by about 3-4 % rms):"
+    )
+    print(
+        f"    target {target_std:.3f} m/s (eq. 9a, 0 .. {WIND.cutoff_hz:g} Hz), pyconturb target "
+        f"{sigma_u:.3f} m/s"
+    )
+    print(f"    sim_core single  {_std_text(field_single)}")
+    print(f"    sim_core double  {_std_text(field)}")
+    print(f"    pyconturb        {_std_text(values)}")
 
 
 def main() -> None:

@@ -4,7 +4,12 @@ Case: 50 stations 10 m apart, 600 s at 20 Hz (N_f = 6000 frequencies per column,
 time steps). The direct double sum costs O(N_s^2 N_f N_t) and takes far too long for the
 full record, so it is timed on the first ``DIRECT_STEPS`` steps and scaled linearly in
 N_t (its cost is exactly proportional to the number of time steps); the agreement is
-checked on those steps. Prints figures only (no assertions on time).
+checked on those steps. Both frequency combs (``WindConfig.frequency_indexing``): the
+default double-indexed one (Deodatis 1996, about N_s^2 / 2 complex FFTs) and the
+single-indexed one (one comb k / T, the Markov recursion for the coherence, N_s real
+FFTs). The single-indexed generator builds a component's period on first use and keeps
+it, so it is timed from a fresh generator (setup included). The accuracy figures average
+over ``SEEDS`` seeds for each comb. Prints figures only (no assertions on time).
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from sim_core.wind.field import SpectralWindGenerator
 from sim_core.wind.statistics import check_field
 
 CASE = WindConfig(x_end_m=490.0, n_points=50)
+SINGLE = CASE.replace(frequency_indexing="single")
 DIRECT_STEPS = 120
 SEEDS = 8
 
@@ -62,15 +68,55 @@ def main() -> None:
     )
     print(f"  max |FFT - direct| on {DIRECT_STEPS} steps   {error:8.2e} m/s")
 
+    one = SpectralWindGenerator(SINGLE, np.random.default_rng(0))
+    single_u = _best_of(
+        5, lambda: SpectralWindGenerator(SINGLE, np.random.default_rng(0)).component("u", 0, steps)
+    )
+    single_field = _best_of(
+        5, lambda: SpectralWindGenerator(SINGLE, np.random.default_rng(0)).generate(0.0, 600.0)
+    )
+    single_setup = _best_of(5, lambda: SpectralWindGenerator(SINGLE, np.random.default_rng(0)))
+    start = time.perf_counter()
+    single_direct = one.direct_sum("u", t)
+    single_direct_part = time.perf_counter() - start
+    single_error = float(np.max(np.abs(one.component("u", 0, DIRECT_STEPS) - single_direct)))
+    print("single-indexed comb (frequency_indexing = 'single'), the same case")
+    print(f"  setup (spectra, phases)           {single_setup:8.3f} s")
+    print(
+        f"  setup and FFT, u only             {single_u:8.3f} s"
+        f"   ({(setup + fft_u) / single_u:.0f} x faster than the double comb's setup and FFT)"
+    )
+    print(f"  setup and FFT, u and w (generate) {single_field:8.3f} s")
+    print(
+        f"  direct sum, u, {steps} steps         "
+        f"{single_direct_part * steps / DIRECT_STEPS:8.1f} s"
+        f"   (extrapolated linearly from the {DIRECT_STEPS} timed steps)"
+    )
+    print(
+        f"  speed-up FFT / direct, u          "
+        f"{single_direct_part * steps / DIRECT_STEPS / single_u:8.0f} x"
+        f"   (setup included on the FFT side)"
+    )
+    print(f"  max |FFT - direct| on {DIRECT_STEPS} steps   {single_error:8.2e} m/s")
+
+    for label, config in (("double", CASE), ("single", SINGLE)):
+        _accuracy(label, config)
+
+
+def _accuracy(label: str, config: WindConfig) -> None:
+    """Print the seed-averaged variance, PSD and coherence errors of one comb."""
     fields = []
     for seed in range(SEEDS):
-        gen = SpectralWindGenerator(CASE, np.random.default_rng(seed))
+        gen = SpectralWindGenerator(config, np.random.default_rng(seed))
         fields.append(gen.generate(0.0, 600.0))
     for name in ("u", "w"):
-        single = [check_field([f], CASE, name) for f in fields]  # type: ignore[arg-type]
-        pooled = check_field(fields, CASE, name)  # type: ignore[arg-type]
+        single = [check_field([f], config, name) for f in fields]  # type: ignore[arg-type]
+        pooled = check_field(fields, config, name)  # type: ignore[arg-type]
         spread = np.std([c.variance_error for c in single])
-        print(f"{name}: over {SEEDS} seeds (target variance {pooled.target_variance_mps2:.3f})")
+        print(
+            f"{name}, {label}-indexed: over {SEEDS} seeds "
+            f"(target variance {pooled.target_variance_mps2:.3f})"
+        )
         print(
             f"  variance error, pooled            {100 * pooled.variance_error:+8.2f} %"
             f"   (single seed rms {100 * spread:.1f} %)"

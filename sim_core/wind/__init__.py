@@ -8,7 +8,8 @@ Configuration (:mod:`sim_core.wind.config`)
 Spectra and coherence, eqs. 9 and 10b (:mod:`sim_core.wind.spectra`)
     :func:`shear_velocity`, :func:`spectrum`, :func:`band_variance`, :func:`coherence`.
 Field simulation, eqs. 8 and 10 (:mod:`sim_core.wind.field`)
-    :class:`SpectralWindGenerator` (Deodatis 1996, FFT), :class:`SampledWindField`
+    :class:`SpectralWindGenerator` (FFT; ``WindConfig.frequency_indexing``: Deodatis'
+    1996 double-indexed comb, the default, or the single-indexed one), :class:`SampledWindField`
     (``sample(t_s, x_m)``, bilinear), :class:`WindSample`, :func:`coherence_cholesky`.
 Deck loads, eq. 5 (:mod:`sim_core.wind.deck`)
     :func:`deck_nodal_forces` (quasi-steady, relative velocity, (n, 6) in map axes),

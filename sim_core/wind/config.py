@@ -218,7 +218,9 @@ class WindConfig(ConfigBase):
     a cross wind normal to the deck. Open-site roughness z0 = 0.012 m, von Karman's K = 0.4
     and the coherence decay lambda = 7 are the seed's values. The simulated field has base
     period ``period_s`` (frequency step 1/period_s), time step 1/``sample_rate_hz`` and
-    holds frequencies below ``cutoff_hz``; see :mod:`sim_core.wind.field`.
+    holds frequencies below ``cutoff_hz``; ``frequency_indexing`` picks Deodatis' (1996)
+    double-indexed comb (the default) or the single-indexed one; see
+    :mod:`sim_core.wind.field`.
     """
 
     enabled: bool = param(True, doc="apply wind loads at all (false: calm air)")
@@ -255,6 +257,15 @@ class WindConfig(ConfigBase):
         unit="s",
         doc="base period 2 pi / d_omega of the FFT (frequency step 1/period_s)",
         gt=0.0,
+    )
+    frequency_indexing: str = param(
+        "double",
+        doc="frequency comb of the spectral representation: 'double' (Deodatis 1996, a "
+        "shifted comb per Cholesky column; each sample ergodic over its period "
+        "n_points * period_s; about n_points^2 / 2 FFTs) or 'single' (one comb k / period_s, "
+        "k = 1 .. cutoff_hz * period_s, for every point; period period_s; n_points FFTs; "
+        "the same ensemble statistics)",
+        choices=("double", "single"),
     )
     x_start_m: float = param(0.0, unit="m", doc="first field station along the deck (map x)")
     x_end_m: float = param(510.0, unit="m", doc="last field station along the deck (map x)")

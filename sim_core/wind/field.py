@@ -70,6 +70,53 @@ Choosing dn = 1/T with T the record length keeps the lines of every column 1/T a
 (a coarser dn, e.g. T0 = record, would leave the low-frequency content of the highly
 coherent column 1 on a few widely spaced lines).
 
+Single-indexed frequencies (``WindConfig.frequency_indexing = "single"``). The classic
+form of the method (Shinozuka & Deodatis 1991, "Simulation of stochastic processes by
+spectral representation", Appl. Mech. Rev. 44(4), 191-204; Shinozuka & Deodatis 1996,
+"Simulation of multi-dimensional Gaussian stochastic fields by spectral representation",
+Appl. Mech. Rev. 49(1), 29-53; pyconturb's comb too) uses one comb for all columns::
+
+    u_j(t) = sum_{l=1..N_f} Re[ Y_jl exp(i 2 pi n_l t) ],   n_l = l dn,
+    Y_jl = sqrt(2 P_l) sum_{m=1..j} L_jm(n_l) xi_ml,        xi_ml = exp(i phi_ml)
+
+* ``n_l = l dn`` for ``l = 1 .. N_f``, and ``P_l`` is the variance (``cell_variances``,
+  the same quadrature as above) of the cell centred on the line, ``[(l - 1/2) dn,
+  (l + 1/2) dn]``, the first cell reaching down to 0 (``[0, 3/2 dn]``) and the last one
+  ending at the cut-off N_f dn: the band variance is again exact and each line sits at
+  the midpoint of its cell (but the first and the last), so the ensemble PSD carries no
+  O(dn) shift. (With the cells ``[(l - 1) dn, l dn]``, lines at the upper cell ends, the
+  PSD is that of ``S(n - dn / 2)``: over 32 seeds of the KPH preset's u it came out 6 %
+  (0.01 Hz) to 1 % (0.2 Hz) above the centred cells' figures, which agree with the double
+  comb's.) Integer
+  multiples of dn keep n = 0 out of the sum (a line at n = 0 would turn its variance into
+  a constant offset of each sample) and keep the period at 1/dn (lines at the midpoints
+  of the cells ``[(l - 1) dn, l dn]`` would double it, the field changing sign after 1/dn).
+* At a single frequency, the closed-form factor above needs no row normalisation: its
+  rows have unit norm exactly. The coherent coefficients are the Markov recursion over the
+  points sorted by x::
+
+      Y_1l = sqrt(2 P_l) xi_1l,
+      Y_jl = rho_jl Y_(j-1)l + sqrt(1 - rho_jl^2) sqrt(2 P_l) xi_jl,
+      rho_jl = exp(-a_l (x_j - x_(j-1))),  a_l = lambda n_l / V0,
+
+  which is ``L(n_l) B_l`` exactly (``B_ml = sqrt(2 P_l) xi_ml``), evaluated for all
+  frequencies at once in N_s steps, O(N_s N_f) in all.
+* FFT: with ``t_p = p dt`` and ``M dt = 1/dn``, ``n_l t_p = l p / M``: each point is one
+  real inverse FFT of length M (scipy.fft.irfft of the half spectrum ``Y_jl / 2``, the
+  line at Nyquist, if ``N_f = M / 2``, entering with ``Re Y``: a sampled cosine at Nyquist
+  keeps only that part). N_s FFTs of length M instead of about N_s^2 / 2 complex ones.
+* Period 1/dn = ``period_s`` (all frequencies are multiples of dn). Chunks join seamlessly
+  as above; a run longer than ``period_s`` sees the same field again.
+* What it gives up. The ensemble statistics are the same as the double-indexed method's
+  (cross-spectra ``sqrt(S_j S_k) Gamma_jk`` line by line, Gaussian asymptotically), but a
+  single sample is not ergodic in correlation (Deodatis 1996): the time average of
+  ``u_j u_k`` over the period is ``sum_l Re(Y_jl conj(Y_kl)) / 2``, a random quantity
+  whose mean only is the target (only the first point's variance comes out exact, since
+  ``|Y_1l|^2 = 2 P_l``), whereas the double-indexed field's averages over its period
+  T0 = N_s / dn are exact. And the period is N_s times shorter (600 s instead of 8.3 h for
+  the KPH preset), so runs longer than 1/dn repeat sooner. Over one record of 1/dn both
+  methods' sample statistics scatter from seed to seed; compare over seeds.
+
 Assumptions: the gust components are independent of each other (no u-w cross-spectrum);
 every component uses the coherence of eq. 10b with the same decay; the points lie on a
 line (the deck axis and the vehicles' path, both at the deck height; a lane's lateral
@@ -256,22 +303,48 @@ def _bracket(grid: FloatArray, value: NDArray[np.float64]) -> tuple[NDArray[np.i
 class SpectralWindGenerator:
     """Seeded, stationary gust field at given stations by the FFT spectral representation.
 
-    See the module docstring for the equations, periodicity and the FFT evaluation.
+    See the module docstring for the equations, periodicity and the FFT evaluation of
+    both frequency combs (``config.frequency_indexing``): ``"double"``, Deodatis' (1996)
+    double-indexed frequencies, about N_s^2 / 2 complex FFTs, each sample ergodic over
+    its period N_s / dn; ``"single"``, one comb n_l = l dn (l = 1 .. N_f) for all points
+    (Shinozuka & Deodatis 1991), N_s real FFTs, period 1 / dn, the same ensemble
+    statistics but no per-sample ergodicity in correlation. Velocities are in m/s,
+    frequencies in Hz (one-sided spectra per Hz), times in s, stations in m. The single
+    comb draws every component's phases here but builds a component's table and its one
+    period of samples (N x M floats, kept) on first use.
 
     Args:
         config: spectra, coherence, sampling (``sample_rate_hz``, ``cutoff_hz``,
-            ``period_s``) and which components to simulate (u and w always, v when
-            ``along_deck_gust``).
-        rng: source of the random phases; the same seed gives the same field.
+            ``period_s``), the frequency comb (``frequency_indexing``) and which
+            components to simulate (u and w always, v when ``along_deck_gust``).
+        rng: source of the random phases; the same seed gives the same field. Both combs
+            draw the same phases (one per sorted point and frequency line, per component).
         x_m: stations (map x, m), any order, shape (N,); defaults to
             ``config.stations_m``.
+
+    Attributes:
+        frequency_indexing: ``"double"`` or ``"single"``.
+        frequencies_hz: the lines, Hz: shape (N, N_f), row m the comb n_ml of column m
+            (double), or shape (N_f,), n_l = l dn (single).
+        cell_edges_hz: the N_f + 1 edges of the frequency cells whose variances (integrals
+            of S) the lines carry, Hz: ``l dn`` (double), ``0, 3/2 dn, 5/2 dn, ...,
+            (N_f - 1/2) dn, N_f dn`` (single).
+        frequency_step_hz: dn = 1 / ``config.period_s``, Hz.
+        sample_count: M, samples per base period 1 / dn.
+        n_frequencies: N_f, lines per comb.
     """
 
     def __init__(
         self, config: WindConfig, rng: np.random.Generator, x_m: ArrayLike | None = None
     ) -> None:
         x = _stations(config.stations_m if x_m is None else x_m, sorted_required=False)
+        if config.frequency_indexing not in ("double", "single"):
+            raise WindInputError(
+                f"frequency_indexing = {config.frequency_indexing!r} is not one of "
+                "['double', 'single']"
+            )
         self._config = config
+        self.frequency_indexing = config.frequency_indexing
         self._order = np.argsort(x, kind="stable")
         self._x_sorted = x[self._order]
         self._x = x
@@ -286,16 +359,40 @@ class SpectralWindGenerator:
         self.components: tuple[Component, ...] = (
             ("u", "v", "w") if config.along_deck_gust else ("u", "w")
         )
-        columns = np.arange(1, self.n_points + 1)[:, None]
-        self.frequencies_hz = (
-            np.arange(self.n_frequencies)[None, :] + columns / self.n_points
-        ) * self.frequency_step_hz
+        single = self.frequency_indexing == "single"
+        if single:
+            self.frequencies_hz = (
+                np.arange(1, self.n_frequencies + 1, dtype=np.float64) * self.frequency_step_hz
+            )
+        else:
+            columns = np.arange(1, self.n_points + 1)[:, None]
+            self.frequencies_hz = (
+                np.arange(self.n_frequencies)[None, :] + columns / self.n_points
+            ) * self.frequency_step_hz
+            norm = np.zeros((self.n_points, self.n_frequencies))
+            for m in range(self.n_points):
+                norm[m:] += self._unit_column(m) ** 2
+            self._row_scale = 1.0 / np.sqrt(norm)
+        table_shape = (self.n_points, self.n_frequencies)
+        # Uncorrelated coefficients B_ml (row m: column m, i.e. the m-th sorted point).
         self._coefficients: dict[str, NDArray[np.complex128]] = {}
-        norm = np.zeros((self.n_points, self.n_frequencies))
-        for m in range(self.n_points):
-            norm[m:] += self._unit_column(m) ** 2
-        self._row_scale = 1.0 / np.sqrt(norm)
-        edges = np.arange(self.n_frequencies + 1) * self.frequency_step_hz
+        # Single indexing: (cell variances P_l, phases phi_ml) drawn here, in the same
+        # order as for the double comb; tables and one period of the series (sorted rows)
+        # are built on first use of a component.
+        self._draws: dict[str, tuple[FloatArray, FloatArray]] = {}
+        self._series: dict[str, FloatArray] = {}
+        self._rank = np.argsort(self._order, kind="stable")
+        if single:
+            # Cells centred on the lines l dn; the first reaches down to 0, the last ends
+            # at the cut-off N_f dn.
+            inner = np.arange(1, self.n_frequencies, dtype=np.float64) + 0.5
+            steps = np.concatenate(([0.0], inner, [float(self.n_frequencies)]))
+        else:
+            steps = np.arange(self.n_frequencies + 1)
+        self.cell_edges_hz: FloatArray = np.asarray(
+            steps * self.frequency_step_hz, dtype=np.float64
+        )
+        edges = self.cell_edges_hz
         for name in self.components:
             power = cell_variances(
                 name,
@@ -305,9 +402,12 @@ class SpectralWindGenerator:
                 shear_velocity_mps=self.shear_velocity_mps,
                 vertical_form=config.vertical_spectrum,  # type: ignore[arg-type]
             )
-            amplitude = np.broadcast_to(np.sqrt(2.0 * power), self.frequencies_hz.shape)
-            phase = rng.uniform(0.0, 2.0 * np.pi, size=self.frequencies_hz.shape)
-            self._coefficients[name] = amplitude * np.exp(1j * phase)
+            amplitude = np.broadcast_to(np.sqrt(2.0 * power), table_shape)
+            phase = rng.uniform(0.0, 2.0 * np.pi, size=table_shape)
+            if single:
+                self._draws[name] = (power, phase)
+            else:
+                self._coefficients[name] = amplitude * np.exp(1j * phase)
 
     @property
     def x_m(self) -> FloatArray:
@@ -316,7 +416,9 @@ class SpectralWindGenerator:
 
     @property
     def period_s(self) -> float:
-        """Period of the simulated field, N_s / dn, s."""
+        """Period of the simulated field, s: N_s / dn (double) or 1 / dn (single)."""
+        if self.frequency_indexing == "single":
+            return self._config.period_s
         return self.n_points * self._config.period_s
 
     def target_psd(self, component: Component, n_hz: ArrayLike) -> FloatArray:
@@ -330,10 +432,12 @@ class SpectralWindGenerator:
             vertical_form=self._config.vertical_spectrum,  # type: ignore[arg-type]
         )
 
-    def _unit_column(self, m: int) -> FloatArray:
-        """Column m (0-based) of L at the frequencies n_ml: shape (N - m, N_f), sorted rows."""
+    def _unit_column(self, m: int, n_hz: FloatArray | None = None) -> FloatArray:
+        """Column m (0-based) of L, shape (N - m, N_f), sorted rows, at the frequencies
+        ``n_hz`` (shape (N_f,)); by default column m's own comb n_ml (double)."""
         x = self._x_sorted
-        a = self._config.coherence_decay * self.frequencies_hz[m] / self._config.mean_speed_mps
+        n = self.frequencies_hz[m] if n_hz is None else n_hz
+        a = self._config.coherence_decay * n / self._config.mean_speed_mps
         gap = np.inf if m == 0 else x[m] - x[m - 1]
         scale = np.sqrt(-np.expm1(-2.0 * a * gap))
         return np.exp(-np.outer(x[m:] - x[m], a)) * scale[None, :]
@@ -342,6 +446,53 @@ class SpectralWindGenerator:
         """:meth:`_unit_column` with the row normalisation of the module docstring."""
         return self._unit_column(m) * self._row_scale[m:]
 
+    def _markov(self, table: NDArray[np.complex128]) -> None:
+        """Replace ``B_l`` by ``L(n_l) B_l`` for every line l, in place (single indexing).
+
+        The Markov recursion of the module docstring over the sorted points, vectorised
+        over the frequencies; equal gaps share their rho and sqrt(1 - rho^2).
+
+        Args:
+            table: shape (N, N_f), row m the m-th point sorted by x (any strides).
+        """
+        a = self._config.coherence_decay * self.frequencies_hz / self._config.mean_speed_mps
+        factors: dict[float, tuple[FloatArray, FloatArray]] = {}
+        gaps = np.diff(self._x_sorted)
+        for j in range(1, self.n_points):
+            gap = float(gaps[j - 1])
+            if gap not in factors:
+                decay = a * gap
+                factors[gap] = (np.exp(-decay), np.sqrt(-np.expm1(-2.0 * decay)))
+            rho, scale = factors[gap]
+            for part in (table.real, table.imag):
+                part[j] *= scale
+                part[j] += rho * part[j - 1]
+
+    def _single_table(self, name: Component) -> FloatArray:
+        """One base period of the single-indexed field, shape (N, M), sorted rows, m/s.
+
+        ``sum_l Re(Y_jl exp(i 2 pi l q / M))`` for l = 1 .. N_f as one real inverse FFT
+        per point: irfft with ``norm="forward"`` (no 1/M) sums ``2 Re(X_l e^...)`` over the
+        interior bins and ``X_(M/2) (-1)^q`` at Nyquist, so X_l = Y_l / 2 inside and
+        X_(M/2) = Re Y at Nyquist (when N_f = M / 2). Built on first use and kept.
+        """
+        if name not in self._series:
+            power, phase = self._draws[name]
+            m_len, n_f = self.sample_count, self.n_frequencies
+            half = np.zeros((self.n_points, m_len // 2 + 1), dtype=complex)
+            body = half[:, 1 : n_f + 1]
+            # X = B / 2 = (sqrt(2 P) / 2) exp(i phi), written into the half spectrum.
+            amplitude = 0.5 * np.sqrt(2.0 * power)
+            np.cos(phase, out=body.real)
+            np.sin(phase, out=body.imag)
+            body.real *= amplitude
+            body.imag *= amplitude
+            self._markov(body)
+            if 2 * n_f == m_len:
+                half[:, n_f] = 2.0 * half[:, n_f].real
+            self._series[name] = scipy.fft.irfft(half, n=m_len, axis=1, norm="forward")
+        return self._series[name]
+
     def component(self, name: Component, start_index: int, n_samples: int) -> FloatArray:
         """Samples ``start_index ... start_index + n_samples - 1`` of one component by FFT.
 
@@ -349,7 +500,7 @@ class SpectralWindGenerator:
             Shape (n_samples, N) in the order of the stations given, m/s; sample p is at
             ``t = p * dt_s``.
         """
-        coefficients = self._coefficient_table(name)
+        self._check_component(name)
         if n_samples < 0:
             raise WindInputError(f"n_samples = {n_samples!r} must be >= 0")
         n_s, m_len, n_f = self.n_points, self.sample_count, self.n_frequencies
@@ -359,6 +510,13 @@ class SpectralWindGenerator:
         window: slice | NDArray[np.int64] = (
             slice(first, first + n_samples) if first + n_samples <= m_len else np.mod(p, m_len)
         )
+        if self.frequency_indexing == "single":
+            period = self._single_table(name)
+            # Rows back to the order given, in the same gather as the time window.
+            if isinstance(window, slice):
+                return period[self._rank, window].T
+            return period[self._rank[:, None], window[None, :]].T
+        coefficients = self._coefficient_table(name)
         full = n_s * m_len
         out = np.zeros((n_s, n_samples))
         block = np.zeros((n_s, m_len), dtype=complex)
@@ -375,26 +533,41 @@ class SpectralWindGenerator:
         return unsorted.T
 
     def direct_sum(self, name: Component, t_s: ArrayLike) -> FloatArray:
-        """The double sum of eq. 8 evaluated term by term (reference; slow), shape (K, N)."""
+        """The double sum of eq. 8 evaluated term by term (reference; slow), shape (K, N).
+
+        Over the columns m of the closed-form factor and the lines l of either comb, with
+        the uncorrelated coefficients ``B_ml`` (not the FFT's tables or, for the single
+        comb, its Markov recursion).
+        """
         coefficients = self._coefficient_table(name)
         t = np.atleast_1d(np.asarray(t_s, dtype=float))
         n_s = self.n_points
+        single = self.frequency_indexing == "single"
         out = np.zeros((n_s, t.size))
         for m in range(n_s):
-            angle = 2.0 * np.pi * np.outer(self.frequencies_hz[m], t)
+            lines = self.frequencies_hz if single else self.frequencies_hz[m]
+            angle = 2.0 * np.pi * np.outer(lines, t)
             waves = np.abs(coefficients[m])[:, None] * np.cos(
                 angle + np.angle(coefficients[m])[:, None]
             )
-            out[m:] += self._column_factor(m) @ waves
+            factor = self._unit_column(m, lines) if single else self._column_factor(m)
+            out[m:] += factor @ waves
         unsorted = np.empty_like(out)
         unsorted[self._order] = out
         return unsorted.T
 
-    def _coefficient_table(self, name: Component) -> NDArray[np.complex128]:
-        if name not in self._coefficients:
+    def _check_component(self, name: Component) -> None:
+        if name not in self.components:
             raise WindInputError(
                 f"component {name!r} is not simulated (components: {list(self.components)})"
             )
+
+    def _coefficient_table(self, name: Component) -> NDArray[np.complex128]:
+        """The uncorrelated ``B_ml = sqrt(2 P_l) exp(i phi_ml)``, shape (N, N_f)."""
+        self._check_component(name)
+        if name not in self._coefficients:  # single indexing: built on first use
+            power, phase = self._draws[name]
+            self._coefficients[name] = np.sqrt(2.0 * power)[None, :] * np.exp(1j * phase)
         return self._coefficients[name]
 
     def generate(self, t0_s: float, duration_s: float) -> SampledWindField:

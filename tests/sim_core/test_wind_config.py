@@ -15,6 +15,7 @@ def test_defaults_are_the_seed_and_design_values() -> None:
     assert (config.mean_speed_mps, config.height_m, config.roughness_m) == (20.0, 30.0, 0.012)
     assert (config.von_karman, config.coherence_decay, config.air_density_kgpm3) == (0.4, 7.0, 1.2)
     assert config.vertical_spectrum == "literature"
+    assert config.frequency_indexing == "double"
     assert config.stations_m[0] == 0.0
     assert config.stations_m[-1] == pytest.approx(510.0)
     assert config.stations_m[1] - config.stations_m[0] == pytest.approx(10.0)
@@ -43,6 +44,7 @@ def test_van_is_bigger_than_car() -> None:
         ({"x_end_m": -1.0}, "x_end_m"),
         ({"direction_sign": 0}, "direction_sign"),
         ({"vertical_spectrum": "kaimal"}, "vertical_spectrum"),
+        ({"frequency_indexing": "triple"}, r"frequency_indexing = 'triple' is not one of"),
         ({"mean_speed_mps": 0.0}, "mean_speed_mps"),
     ],
 )
@@ -69,5 +71,9 @@ def test_loads_from_nested_mapping() -> None:
     assert config.mean_speed_mps == 25.0
     assert config.deck.width_m == 30.0
     assert config.test_car.side_area_m2 == 5.5
+    single = from_mapping(WindConfig, {"frequency_indexing": "single"}, where="wind")
+    assert single.frequency_indexing == "single"
+    with pytest.raises(ConfigError, match=r"frequency_indexing.*\['double', 'single'\]"):
+        from_mapping(WindConfig, {"frequency_indexing": "Single"}, where="wind")
     with pytest.raises(ConfigError, match=r"wind\.deck\.span_m"):
         from_mapping(WindConfig, {"deck": {"span_m": 1.0}}, where="wind")

@@ -23,6 +23,9 @@ from sim_core.wind.spectra import cell_variances
 SMALL = WindConfig(x_end_m=40.0, n_points=5, period_s=20.0, sample_rate_hz=4.0, cutoff_hz=1.5)
 #: The acceptance case: 50 stations 10 m apart, 600 s at 20 Hz.
 ACCEPTANCE = WindConfig(x_end_m=490.0, n_points=50)
+#: The single-indexed comb on the same cases.
+SMALL_SINGLE = SMALL.replace(frequency_indexing="single")
+ACCEPTANCE_SINGLE = ACCEPTANCE.replace(frequency_indexing="single")
 
 
 def _exponential(x: np.ndarray, n: np.ndarray) -> np.ndarray:
@@ -62,6 +65,110 @@ def test_fft_equals_direct_double_sum() -> None:
         direct = generator.direct_sum("u", (start + np.arange(100)) * generator.dt_s)
         assert np.max(np.abs(fft - direct)) < 1e-9
         assert np.max(np.abs(direct)) > 0.5
+
+
+@pytest.mark.parametrize("cutoff_hz", [1.5, 2.0])  # 2 Hz: the top line at Nyquist
+def test_single_indexed_fft_equals_direct_sum(cutoff_hz: float) -> None:
+    stations = [30.0, 0.0, 12.0, 5.0, 40.0]
+    config = SMALL_SINGLE.replace(cutoff_hz=cutoff_hz)
+    generator = SpectralWindGenerator(config, np.random.default_rng(3), x_m=stations)
+    assert generator.frequency_indexing == "single"
+    assert generator.n_frequencies == round(20.0 * cutoff_hz)
+    np.testing.assert_allclose(
+        generator.frequencies_hz, np.arange(1, generator.n_frequencies + 1) / 20.0, rtol=1e-15
+    )
+    for name in ("u", "w"):
+        for start in (0, 53, 1234):  # inside the first base period, across it, far beyond it
+            fft = generator.component(name, start, 100)  # type: ignore[arg-type]
+            direct = generator.direct_sum(name, (start + np.arange(100)) * generator.dt_s)  # type: ignore[arg-type]
+            assert np.max(np.abs(fft - direct)) < 2e-12
+            assert np.max(np.abs(direct)) > 0.5
+
+
+def test_single_indexed_first_point_carries_the_band_variance_exactly() -> None:
+    """|Y_1l|^2 = 2 P_l for the first sorted point: its period average is exact per seed."""
+    generator = SpectralWindGenerator(SMALL_SINGLE, np.random.default_rng(8))
+    u = generator.component("u", 0, generator.sample_count)
+    target_kw = {
+        "mean_speed_mps": 20.0,
+        "height_m": 30.0,
+        "shear_velocity_mps": generator.shear_velocity_mps,
+    }
+    edges = generator.cell_edges_hz
+    np.testing.assert_allclose(edges[[0, 1, 2, -2, -1]], [0.0, 0.075, 0.125, 1.475, 1.5])
+    cells = cell_variances("u", edges, **target_kw)  # type: ignore[arg-type]
+    assert np.mean(u[:, 0] ** 2) == pytest.approx(np.sum(cells), rel=1e-12)
+    # Up to the quadrature of cell_variances on the first cell [0, 0.075 Hz] (dn = 0.05 Hz).
+    assert np.sum(cells) == pytest.approx(band_variance("u", 0.0, 1.5, **target_kw), rel=1e-4)  # type: ignore[arg-type]
+    assert abs(np.mean(u[:, -1] ** 2) / np.sum(cells) - 1.0) > 1e-6  # the others scatter
+
+
+@pytest.mark.parametrize("component", ["u", "w"])
+def test_single_indexed_ensemble_covariance_is_the_line_sum(component: str) -> None:
+    """Over seeds, E[u_j u_k] = sum_l P_l Gamma_jk(n_l), n_l = l dn, cells centred on n_l."""
+    config = SMALL_SINGLE.replace(period_s=120.0)
+    generator = SpectralWindGenerator(config, np.random.default_rng(0))
+    x = np.asarray(config.stations_m)
+    cells = cell_variances(
+        component,  # type: ignore[arg-type]
+        generator.cell_edges_hz,
+        mean_speed_mps=20.0,
+        height_m=30.0,
+        shear_velocity_mps=generator.shear_velocity_mps,
+    )
+    expected = np.einsum("fjk,f->jk", _exponential(x, generator.frequencies_hz), cells)
+    samples = np.array(
+        [
+            gust.T @ gust / gust.shape[0]
+            for gust in (
+                SpectralWindGenerator(config, np.random.default_rng(seed)).component(
+                    component,  # type: ignore[arg-type]
+                    0,
+                    generator.sample_count,
+                )
+                for seed in range(400)
+            )
+        ]
+    )
+    measured = samples.mean(axis=0)
+    # Monte-Carlo standard error of the mean over the seeds (zero for the first point).
+    error = samples.std(axis=0) / np.sqrt(samples.shape[0]) + 1e-9 * expected[0, 0]
+    assert np.max(error) < 0.02 * expected[0, 0]
+    assert np.all(np.abs(measured - expected) < 4.5 * error)
+    assert expected[0, -1] < 0.7 * expected[0, 0]  # the coherence is visible over 40 m
+
+
+def test_single_indexed_period_is_the_base_period_and_chunks_join() -> None:
+    generator = SpectralWindGenerator(SMALL_SINGLE, np.random.default_rng(5))
+    period = generator.sample_count
+    assert generator.period_s == pytest.approx(20.0)
+    np.testing.assert_allclose(
+        generator.component("w", period + 7, 50), generator.component("w", 7, 50), atol=1e-12
+    )
+    whole = generator.generate(0.0, 30.0)  # 1.5 base periods
+    first, second = generator.generate(0.0, 15.0), generator.generate(15.0, 15.0)
+    np.testing.assert_allclose(np.vstack([first.u_mps, second.u_mps]), whole.u_mps, atol=1e-12)
+    across = generator.generate(18.0, 4.0)  # across the end of the period
+    np.testing.assert_allclose(across.u_mps, whole.u_mps[72:88], atol=1e-12)
+    np.testing.assert_allclose(across.u_mps[8:], whole.u_mps[:8], atol=1e-12)
+
+
+def test_default_is_double_indexed_and_both_combs_draw_the_same_phases() -> None:
+    rng_double, rng_single = np.random.default_rng(2), np.random.default_rng(2)
+    double = SpectralWindGenerator(SMALL, rng_double)
+    explicit = SpectralWindGenerator(
+        SMALL.replace(frequency_indexing="double"), np.random.default_rng(2)
+    )
+    single = SpectralWindGenerator(SMALL_SINGLE, rng_single)
+    assert double.frequency_indexing == "double"
+    assert double.frequencies_hz.shape == (5, 30) and single.frequencies_hz.shape == (30,)
+    assert double.period_s == pytest.approx(5 * single.period_s)
+    np.testing.assert_array_equal(double.component("u", 0, 80), explicit.component("u", 0, 80))
+    # The same draws in the same order (the generators leave the streams at the same place).
+    assert rng_double.uniform() == rng_single.uniform()
+    assert not np.allclose(double.component("u", 0, 80), single.component("u", 0, 80))
+    with pytest.raises(WindInputError, match="not simulated"):
+        single.component("v", 0, 10)
 
 
 @pytest.mark.parametrize("component", ["u", "w"])
@@ -200,6 +307,24 @@ def test_acceptance_variance_psd_coherence() -> None:
     assert u_check.band_centres_hz[0] < 0.013 and u_check.band_centres_hz[-1] > 1.5
     assert np.max(np.abs(u_check.coherence_errors)) < 0.1
     w_check = check_field(fields[:8], ACCEPTANCE, "w")
+    assert abs(w_check.variance_error) < 0.05
+    assert np.max(np.abs(w_check.psd_errors)) < 0.20
+    assert np.max(np.abs(w_check.coherence_errors)) < 0.1
+
+
+@pytest.mark.slow
+def test_acceptance_variance_psd_coherence_single_indexed() -> None:
+    """The acceptance case with the single-indexed comb: the same ensemble statistics."""
+    fields = []
+    for seed in range(16):
+        generator = SpectralWindGenerator(ACCEPTANCE_SINGLE, np.random.default_rng(seed))
+        fields.append(generator.generate(0.0, 600.0))
+    u_check = check_field(fields, ACCEPTANCE_SINGLE, "u")
+    assert abs(u_check.variance_error) < 0.05
+    assert np.max(np.abs(u_check.psd_errors)) < 0.20
+    assert u_check.band_centres_hz[0] < 0.013 and u_check.band_centres_hz[-1] > 1.5
+    assert np.max(np.abs(u_check.coherence_errors)) < 0.1
+    w_check = check_field(fields[:8], ACCEPTANCE_SINGLE, "w")
     assert abs(w_check.variance_error) < 0.05
     assert np.max(np.abs(w_check.psd_errors)) < 0.20
     assert np.max(np.abs(w_check.coherence_errors)) < 0.1
