@@ -1,10 +1,35 @@
 """Frequency identification from a vehicle's response.
 
-Offline helpers (this module): :func:`amplitude_spectrum` (windowed, zero-padded FFT with
-window-gain correction), :func:`find_peaks_in_band` (largest local maxima in a band) and
-:func:`refine_peak` (log-parabolic interpolation). The online estimator builds on them.
+Offline helpers: :func:`amplitude_spectrum` (windowed, zero-padded FFT with window-gain
+correction), :func:`find_peaks_in_band` (largest local maxima in a band) and
+:func:`refine_peak` (log-parabolic interpolation); the online estimator
+(:mod:`sim_core.identify.tracker`) builds on them.
+
+Estimator building blocks: :func:`average_psd` (Welch averaging over windows, on-bridge
+segments and passes on one grid, :mod:`~sim_core.identify.averaging`), :func:`assess_peaks`
+and :func:`detect_change` (peak confidence and frequency change detection,
+:mod:`~sim_core.identify.confidence`), :func:`recover_lateral_contact` (the test car's own
+dynamics removed from the lateral channel: contact-point response,
+:mod:`~sim_core.identify.vehicle_removal`).
 """
 
+from sim_core.identify.averaging import (
+    AveragedSpectrum,
+    AveragingConfig,
+    average_psd,
+    combine,
+    on_bridge_segments,
+)
+from sim_core.identify.confidence import (
+    ChangeConfig,
+    ConfidenceConfig,
+    FrequencyChange,
+    FrequencyEstimate,
+    PeakConfidence,
+    assess_peaks,
+    detect_change,
+    noise_floor_psd,
+)
 from sim_core.identify.errors import IdentifyError, SpectrumInputError
 from sim_core.identify.spectrum import (
     WINDOWS,
@@ -14,14 +39,39 @@ from sim_core.identify.spectrum import (
     find_peaks_in_band,
     refine_peak,
 )
+from sim_core.identify.vehicle_removal import (
+    ContactRecoveryConfig,
+    ContactResponse,
+    LateralContactModel,
+    recover_from_crossing,
+    recover_lateral_contact,
+)
 
 __all__ = [
     "WINDOWS",
+    "AveragedSpectrum",
+    "AveragingConfig",
+    "ChangeConfig",
+    "ConfidenceConfig",
+    "ContactRecoveryConfig",
+    "ContactResponse",
+    "FrequencyChange",
+    "FrequencyEstimate",
     "IdentifyError",
+    "LateralContactModel",
     "Peak",
+    "PeakConfidence",
     "Spectrum",
     "SpectrumInputError",
     "amplitude_spectrum",
+    "assess_peaks",
+    "average_psd",
+    "combine",
+    "detect_change",
     "find_peaks_in_band",
+    "noise_floor_psd",
+    "on_bridge_segments",
+    "recover_from_crossing",
+    "recover_lateral_contact",
     "refine_peak",
 ]
