@@ -152,6 +152,10 @@ class CoupledSolver:
         # z -> z S of every vehicle at once (block diagonal over the vehicles, flat order).
         blocks = [g.force_feedback.T for g in groups for _ in range(g.n_vehicles)]
         self._feedback = block_diag(*blocks) if blocks else np.zeros((0, 0))
+        self._sign = _flat(
+            [np.tile(g.element_sign, g.n_vehicles) for g in groups]
+        )  # map component per body component along each contact's element
+        self._mirrored = bool(np.any(self._sign != 1.0))
         self._inputs: _StepInputs | None = None
         self._batch_deck = hasattr(self.deck_load, "gusts") and hasattr(
             self.deck_load, "forces_from_gusts"
@@ -169,20 +173,23 @@ class CoupledSolver:
         xs, ys, elevation, rate, loads = [], [], [], [], []
         for lane in self.lanes:
             group = lane.group
-            x = group.start_x_m[None, :] + group.speed_mps * times[:, None]  # (B, n_veh)
-            cx = x[:, :, None] + group.model.x_offset_m[None, None, :]
-            cy = np.broadcast_to(group.lane_offset_m + group.model.y_offset_m, cx.shape[1:])
+            x = group.positions_m(times)  # (B, n_veh)
+            cx, cy = group.contact_points(times)  # (B, n_veh, n_e), (n_veh, n_e)
             xs.append(cx.reshape(times.size, -1))
             ys.append(cy.reshape(-1))
             track = np.broadcast_to(np.maximum(group.model.track, 0), cx.shape)
             h, slope = lane.road.sample(cx, track)
             vertical = group.model.direction == DIRECTION_Z
             elevation.append(np.where(vertical, h, 0.0))
-            rate.append(np.where(vertical, slope * group.speed_mps, 0.0))
-            loads.append(_vehicle_loads_many(lane.wind, times, x, group.speed_mps))
+            rate.append(np.where(vertical, slope * group.velocity_mps, 0.0))
+            loads.append(_vehicle_loads_many(lane.wind, times, x, group.velocity_mps))
         x_all = np.concatenate(xs, axis=1) if xs else np.zeros((times.size, 0))
         y_all = np.concatenate(ys) if ys else np.zeros(0)  # offsets are constant in time
         index, value, on = self.table.row_arrays(x_all, y_all, self._components)
+        if self._mirrored:
+            # Rows in the vehicles' element directions: a car driving toward -x measures
+            # its lateral contact motion along body y = map -y (exact sign change).
+            value = value * self._sign[None, :, None]
         deck_u = deck_w = None
         if self._batch_deck:
             deck_u, deck_w = self.deck_load.gusts(times)  # type: ignore[attr-defined]
@@ -364,7 +371,8 @@ class CoupledSolver:
         self.bridge.update_stiffness(model.with_cable_tensions(tensions))
 
     def contact_displacement(self) -> NDArray[np.float64]:
-        """Deck displacement (P,) at every contact point along its component, now."""
+        """Deck displacement (P,) at every contact point along its element's direction in
+        the vehicle's body axes (lateral: map y, negated for a vehicle driving toward -x)."""
         if self._rows is None:
             raise VbiError("CoupledSolver.contact_displacement() before initialise()")
         return self._rows.gather(self.bridge.state.u)
@@ -378,8 +386,9 @@ def _flat(parts: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
 def _vehicle_loads_many(
     load: VehicleLoad, t_s: NDArray[np.float64], x_m: NDArray[np.float64], speed_mps: float
 ) -> NDArray[np.float64]:
-    """Wind loads (B, n_veh, 6) at times t_s (B,) and stations x_m (B, n_veh): the load's
-    batch form if it has one, else step by step."""
+    """Wind loads (B, n_veh, 6) at times t_s (B,) and stations x_m (B, n_veh) of vehicles at
+    the signed speed ``speed_mps`` along map x: the load's batch form if it has one, else
+    step by step."""
     many = getattr(load, "vehicle_forces_many", None)
     if many is not None:
         return np.asarray(many(t_s, x_m, speed_mps), dtype=np.float64)

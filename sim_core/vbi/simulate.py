@@ -16,6 +16,7 @@ holds exactly the first samples of the offline run.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -33,6 +34,7 @@ from sim_core.vbi.loads import NoVehicleLoad, VehicleLoad
 from sim_core.vehicle.config import TestCarConfig, TrafficConfig
 from sim_core.vehicle.imu import ImuModel
 from sim_core.vehicle.model import DIRECTION_Y, DIRECTION_Z, VehicleGroup, VehicleModel
+from sim_core.vehicle.passes import Pass, pass_at, pass_schedule, run_end_s
 
 ProgressCallback = Callable[[float, float, str], None]
 
@@ -46,7 +48,7 @@ class CrossingResult:
 
     Attributes:
         t_s: (K,) s.
-        x_m: mass-centre station (K,) m (negative on the approach).
+        x_m: mass-centre station (K,) m (off the deck below 0 or beyond L).
         on_bridge: (K,) the mass centre is on the deck, 0 <= x <= L.
         acc_lateral_mps2, acc_vertical_mps2: body-y and body-z kinematic acceleration of
             the IMU mount, without gravity and noise (K,).
@@ -57,6 +59,8 @@ class CrossingResult:
         u_contact_lateral_m: deck lateral displacement under the front axle (K,) m (zero
             for a model without lateral suspension).
         iterations: vehicle solves per time step (n_steps,).
+        pass_index: the pass each sample was recorded from (K,) (see
+            ``sim_core.vehicle.passes``; all 0 for one pass).
         modal_frequencies_hz, modal_kinds: the bridge model's modes (for comparison).
         deck_length_m: L. speed_mps: test car speed. wall_s: wall time of the run.
     """
@@ -72,6 +76,7 @@ class CrossingResult:
     u_contact_m: NDArray[np.float64]
     u_contact_lateral_m: NDArray[np.float64]
     iterations: NDArray[np.int64]
+    pass_index: NDArray[np.int64]
     modal_frequencies_hz: NDArray[np.float64]
     modal_kinds: tuple[str, ...]
     deck_length_m: float
@@ -89,6 +94,7 @@ class CrossingResult:
             "acc_vertical_mps2": self.acc_vertical_mps2,
             "imu_specific_force_mps2": self.imu_specific_force_mps2,
             "imu_angular_velocity_rps": self.imu_angular_velocity_rps,
+            "pass_index": self.pass_index,
         }
         if with_displacements:
             out["u_vehicle_m"] = self.u_vehicle_m
@@ -97,9 +103,8 @@ class CrossingResult:
 
 
 def crossing_time_s(car: TestCarConfig, deck_length_m: float) -> float:
-    """Time at which the test car's last wheel leaves the deck, s."""
-    rear = car.front_axle_share * car.wheelbase_m if car.model == "two_axle" else 0.0
-    return (deck_length_m + rear - car.start_x_m) / car.speed_mps
+    """Time at which the test car's last wheel leaves the deck on its last pass, s."""
+    return run_end_s(car, deck_length_m)
 
 
 def traffic_starts_m(
@@ -169,13 +174,15 @@ class VehicleSample:
         speed_mps: forward speed, m/s.
         position_m: mass centre in ``map`` (x, lane offset + sway, bounce from the static
             state), m; the deck's design line is z = 0.
-        velocity_mps: its rate in ``map``, m/s (small angles: also FLU ``base_link``).
+        velocity_mps: its rate in ``map``, m/s (:attr:`velocity_body_mps` in FLU).
         roll_rad, pitch_rad: body attitude (yaw is zero), rad.
         roll_rate_rps, pitch_rate_rps: their rates (noise-free), rad/s.
         acceleration_mps2: kinematic acceleration of the IMU mount (3,) FLU, no gravity.
         specific_force_mps2, angular_velocity_rps: IMU outputs (3,) FLU, with noise, bias
             and gravity (REP 145).
         iterations: vehicle solves of the last step (0 at t = 0).
+        heading: +1 driving toward map +x, -1 toward -x (a return pass).
+        pass_index: the pass recorded (``sim_core.vehicle.passes``).
     """
 
     t_s: float
@@ -192,6 +199,24 @@ class VehicleSample:
     specific_force_mps2: NDArray[np.float64]
     angular_velocity_rps: NDArray[np.float64]
     iterations: int
+    heading: int = 1
+    pass_index: int = 0
+
+    @property
+    def yaw_rad(self) -> float:
+        """Heading of the body x axis in ``map`` (0 toward +x, pi toward -x), rad."""
+        return 0.0 if self.heading > 0 else math.pi
+
+    @property
+    def velocity_body_mps(self) -> NDArray[np.float64]:
+        """:attr:`velocity_mps` in FLU ``base_link`` axes (small angles), m/s."""
+        return np.array(
+            [
+                self.heading * self.velocity_mps[0],
+                self.heading * self.velocity_mps[1],
+                self.velocity_mps[2],
+            ]
+        )
 
 
 class CrossingSimulation:
@@ -252,18 +277,28 @@ class CrossingSimulation:
         self.car_model = VehicleModel.from_config(car_cfg)
         self.speed_mps = float(car_cfg.speed_mps)
         self.lane_offset_m = float(car_cfg.lane_offset_m)
-        self.car = VehicleGroup(
-            self.car_model,
-            start_x_m=np.array([car_cfg.start_x_m]),
-            speed_mps=car_cfg.speed_mps,
-            lane_offset_m=car_cfg.lane_offset_m,
-            dt_s=self.dt_s,
-        )
-        lanes = [
-            VehicleLane(
-                self.car, _road_for(scenario, "road.test_car", self.car, self.duration_s), car_wind
+        self.passes = pass_schedule(car_cfg, self.deck_length_m)
+        # One straight drive per pass (sim_core.vehicle.passes), stepped all the time.
+        self.car_groups = [
+            VehicleGroup(
+                self.car_model,
+                start_x_m=np.array([p.start_x_m]),
+                speed_mps=car_cfg.speed_mps,
+                lane_offset_m=p.lane_offset_m,
+                dt_s=self.dt_s,
+                heading=p.heading,
             )
+            for p in self.passes
         ]
+        # Passes in one lane share its road: "road.test_car", and "road.test_car.return"
+        # for the mirrored lane of return passes.
+        lanes = []
+        for heading, stream in ((1, "road.test_car"), (-1, "road.test_car.return")):
+            groups = [g for g in self.car_groups if g.heading == heading]
+            if groups:
+                road = _road_for(scenario, stream, groups, self.duration_s)
+                lanes += [VehicleLane(g, road, car_wind) for g in groups]
+        lanes.sort(key=lambda lane: self.car_groups.index(lane.group))
         traffic_cfg: TrafficConfig = scenario.traffic
         self.n_traffic_vehicles = 0
         if traffic_cfg.enabled:
@@ -280,7 +315,7 @@ class CrossingSimulation:
                 lanes.append(
                     VehicleLane(
                         group,
-                        _road_for(scenario, "road.traffic", group, self.duration_s),
+                        _road_for(scenario, "road.traffic", [group], self.duration_s),
                         traffic_wind,
                     )
                 )
@@ -344,30 +379,45 @@ class CrossingSimulation:
             return self._sample()
         return None
 
+    @property
+    def current_pass(self) -> Pass:
+        """The pass recorded at the current time (``sim_core.vehicle.passes``)."""
+        return pass_at(self.passes, self.t_s)
+
+    @property
+    def car(self) -> VehicleGroup:
+        """The test car of the current pass."""
+        return self.car_groups[self.current_pass.index]
+
     def contact_displacement_m(self) -> tuple[float, float]:
-        """Deck displacement under the first wheel, vertical and lateral (0 if none), m."""
+        """Deck displacement under the current pass's first wheel, vertical and lateral
+        (body y; 0 if none), m."""
         contact = self.solver.contact_displacement()
-        lateral = contact[self._first_lateral] if self._first_lateral >= 0 else 0.0
-        return float(contact[self._first_vertical]), float(lateral)
+        offset = self.current_pass.index * self.car_model.n_elements
+        lateral = contact[offset + self._first_lateral] if self._first_lateral >= 0 else 0.0
+        return float(contact[offset + self._first_vertical]), float(lateral)
 
     def _sample(self) -> VehicleSample:
-        state = self.car.state
+        current = self.current_pass
+        car = self.car_groups[current.index]
+        state = car.state
         q, v, a = state.q[0], state.v[0], state.a[0]
         acc = self.car_model.point_motion(a[None, :], self.imu.mount_m)
         roll, pitch = self.car_model.tilt(q[None, :])
         roll_rate, pitch_rate = self.car_model.tilt(v[None, :])
         imu = self.imu.measure(acc, roll, pitch, roll_rate, pitch_rate)
         t = self.t_s
-        x = float(self.car.start_x_m[0] + self.speed_mps * t)
+        x = float(car.positions_m(t)[0])
         sway = float(q[self._sway]) if self._sway >= 0 else 0.0
         sway_rate = float(v[self._sway]) if self._sway >= 0 else 0.0
+        h = car.heading
         return VehicleSample(
             t_s=t,
             x_m=x,
             on_bridge=bool(0.0 <= x <= self.deck_length_m),
             speed_mps=self.speed_mps,
-            position_m=np.array([x, self.lane_offset_m + sway, float(q[self._bounce])]),
-            velocity_mps=np.array([self.speed_mps, sway_rate, float(v[self._bounce])]),
+            position_m=np.array([x, current.lane_offset_m + h * sway, float(q[self._bounce])]),
+            velocity_mps=np.array([h * self.speed_mps, h * sway_rate, float(v[self._bounce])]),
             roll_rad=float(roll[0]),
             pitch_rad=float(pitch[0]),
             roll_rate_rps=float(roll_rate[0]),
@@ -376,6 +426,8 @@ class CrossingSimulation:
             specific_force_mps2=imu.specific_force_mps2[0],
             angular_velocity_rps=imu.angular_velocity_rps[0],
             iterations=self.last_iterations,
+            heading=h,
+            pass_index=current.index,
         )
 
     def modal_truth(self) -> tuple[NDArray[np.float64], tuple[str, ...], NDArray[np.float64]]:
@@ -437,6 +489,7 @@ def run_crossing(
         u_contact_m=contact[:, 0],
         u_contact_lateral_m=contact[:, 1],
         iterations=iterations,
+        pass_index=np.array([s.pass_index for s in samples], dtype=np.int64),
         modal_frequencies_hz=modes,
         modal_kinds=kinds,
         deck_length_m=sim.deck_length_m,
@@ -451,14 +504,16 @@ def run_crossing(
     )
 
 
-def _road_for(scenario: Any, stream: str, group: VehicleGroup, duration_s: float) -> RoadProfile:
-    x0, _ = group.contact_points(0.0)
-    x1, _ = group.contact_points(duration_s)
+def _road_for(
+    scenario: Any, stream: str, groups: list[VehicleGroup], duration_s: float
+) -> RoadProfile:
+    """One lane's road profile, long enough for every wheel of ``groups`` over the run."""
+    ends = [g.contact_points(t)[0] for g in groups for t in (0.0, duration_s)]
     return RoadProfile.generate(
         scenario.road,
-        x_min_m=float(x0.min()) - _ROAD_MARGIN_M,
-        x_max_m=float(x1.max()) + _ROAD_MARGIN_M,
-        track_width_m=group.model.track_width_m,
+        x_min_m=float(min(x.min() for x in ends)) - _ROAD_MARGIN_M,
+        x_max_m=float(max(x.max() for x in ends)) + _ROAD_MARGIN_M,
+        track_width_m=groups[0].model.track_width_m,
         rng=scenario.rng(stream),
     )
 
@@ -474,11 +529,12 @@ def spectral_summary(
 
     For each channel, the ``count`` largest peaks in the band (Hann window, 4x padding,
     log-parabolic refinement) of the test car's acceleration while its mass centre is on
-    the deck; each peak is paired with the nearest model frequency of the matching kind
+    the deck on its first pass (one crossing, as in the paper; several passes are
+    combined by ``sim_core.identify.averaging``); each peak is paired with the nearest model frequency of the matching kind
     ("lateral" for the lateral channel, "vertical" for the vertical one, any kind when the
     model has no kinds), with the relative error.
     """
-    mask = result.on_bridge
+    mask = result.on_bridge & (result.pass_index == 0)
     if mask.sum() < 16:
         raise VbiError("the test car spent fewer than 16 samples on the deck")
     t = result.t_s[mask]

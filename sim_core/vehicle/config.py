@@ -99,6 +99,21 @@ class TestCarConfig(VehicleBodyConfig):
     start_x_m: float = param(
         -100.0, unit="m", doc="mass centre station at t = 0 (negative: on the approach)", le=0.0
     )
+    passes: int = param(
+        1, doc="number of crossings of the deck (see sim_core.vehicle.passes)", ge=1, le=1000
+    )
+    pass_gap_s: float = param(
+        20.0,
+        unit="s",
+        doc="time off the deck between one pass's exit and the next pass's entry",
+        ge=0.0,
+        le=3600.0,
+    )
+    return_passes: bool = param(
+        False,
+        doc="every second pass drives back (-x) in the mirrored lane (-lane_offset_m); "
+        "otherwise all passes drive in +x in the same lane",
+    )
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -257,6 +257,9 @@ class VehicleGroup:
         speed_mps: common speed, m/s.
         lane_offset_m: lane centre offset from the deck axis, m (+ left).
         dt_s: time step, s.
+        heading: +1 drives toward map +x; -1 toward -x, the body turned about z (body x =
+            map -x, body y = map -y): contact points mirror, and the lateral elements'
+            map-y motion and force change sign in body axes (:attr:`element_sign`).
     """
 
     def __init__(
@@ -267,8 +270,14 @@ class VehicleGroup:
         speed_mps: float,
         lane_offset_m: float,
         dt_s: float,
+        heading: int = 1,
     ) -> None:
+        if heading not in (1, -1):
+            raise VehicleError(f"heading = {heading!r} must be 1 or -1")
         self.model = model
+        self.heading = int(heading)
+        #: Map component along each element's direction per unit of body component.
+        self.element_sign = np.where(model.direction == DIRECTION_Y, float(heading), 1.0)
         self.start_x_m = np.asarray(start_x_m, dtype=np.float64).reshape(-1)
         self.speed_mps = float(speed_mps)
         self.lane_offset_m = float(lane_offset_m)
@@ -295,14 +304,26 @@ class VehicleGroup:
         """Contact points of the group, n_veh * n_e."""
         return self.n_vehicles * self.model.n_elements
 
-    def positions_m(self, t_s: float) -> NDArray[np.float64]:
-        """Mass-centre stations (n_veh,) m at time t_s."""
-        return self.start_x_m + self.speed_mps * t_s
+    @property
+    def velocity_mps(self) -> float:
+        """Signed speed along map x, m/s."""
+        return self.heading * self.speed_mps
 
-    def contact_points(self, t_s: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Stations and lateral offsets (n_veh, n_e) m of every contact point at t_s."""
-        x = self.positions_m(t_s)[:, None] + self.model.x_offset_m[None, :]
-        y = np.broadcast_to(self.lane_offset_m + self.model.y_offset_m, x.shape)
+    def positions_m(self, t_s: float | NDArray[np.float64]) -> NDArray[np.float64]:
+        """Mass-centre stations m at time t_s: (n_veh,), or (B, n_veh) for times (B,)."""
+        t = np.asarray(t_s, dtype=np.float64)
+        if t.ndim:
+            return self.start_x_m[None, :] + self.velocity_mps * t.reshape(-1, 1)
+        return self.start_x_m + self.velocity_mps * float(t)
+
+    def contact_points(
+        self, t_s: float | NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Stations and lateral offsets (n_veh, n_e) m of every contact point at t_s
+        ((B, n_veh, n_e) and (n_veh, n_e) for times (B,))."""
+        h = self.heading
+        x = self.positions_m(t_s)[..., None] + h * self.model.x_offset_m
+        y = np.broadcast_to(self.lane_offset_m + h * self.model.y_offset_m, x.shape[-2:])
         return x, y
 
     def set_static(self, contact: NDArray[np.float64], body_load: NDArray[np.float64]) -> None:

@@ -17,6 +17,7 @@ KEYS = {
     "acc_vertical_mps2",
     "imu_specific_force_mps2",
     "imu_angular_velocity_rps",
+    "pass_index",
 }
 
 

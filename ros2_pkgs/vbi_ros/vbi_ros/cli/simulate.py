@@ -4,8 +4,9 @@ Runs :func:`sim_core.vbi.simulate.run_crossing` on the scenario (bridge, wind, r
 test car and IMU; the iteration-based wind/VBI solver) and writes ``DIR/vehicle.npz``
 (default ``DIR`` = ``simulate_out``) with the test car's record at the IMU rate, SI units:
 
-* ``t_s`` (K,); ``x_m`` (K,) mass-centre station along the deck (negative on the approach);
-  ``on_bridge`` (K,) bool, the mass centre is on the deck;
+* ``t_s`` (K,); ``x_m`` (K,) mass-centre station along the deck (below 0 or beyond L off
+  the deck); ``on_bridge`` (K,) bool, the mass centre is on the deck; ``pass_index`` (K,)
+  the pass recorded (``test_car.passes``, see :mod:`sim_core.vehicle.passes`);
 * ``acc_lateral_mps2``, ``acc_vertical_mps2`` (K,): body-y and body-z kinematic acceleration
   of the IMU mount, without gravity and noise;
 * ``imu_specific_force_mps2`` (K, 3) FLU with gravity, noise and bias (REP 145);
