@@ -15,17 +15,37 @@ the bridge frequencies off these peaks; the seed's Fig. 8). When the car leaves 
 final estimate of the whole crossing (capped at ``window_s``) is made. A jump back in time
 (a looping replay) resets everything.
 
-Prominence is scipy.signal's topographic prominence of the peak bin. Confidence
-(approximate, a heuristic): ``snr_db`` is the peak over the median amplitude of
-the band, ``confidence = clip((snr_db - 3) / 12, 0, 1)``; a peak is *confirmed* when its
-confidence reaches ``confirm_confidence`` and the previous estimate had a peak within
-``stability_hz``.
+Two methods (``method``):
+
+* ``"welch"`` (default; issue #8): the record is cut into ``segment_s`` windows overlapping
+  by ``overlap_fraction``, whose periodograms are averaged (:mod:`~sim_core.identify.
+  averaging`), over the crossing so far and, with ``combine_passes``, over every completed
+  crossing since the last reset. Each estimate reports how many windows and passes it
+  combined. With ``remove_vehicle`` (lateral channel), the test car's own sway and roll
+  response is first taken out: the averaged signal is the lateral contact-point
+  acceleration recovered from the IMU's lateral specific force and gyro through the car's
+  known sway equation (:mod:`~sim_core.identify.vehicle_removal`, after Yang et al. 2018's
+  contact-point response), which cancels the car's resonances; the estimator then needs the
+  car's model (:meth:`OnlineEstimator.for_scenario`). Peaks carry the confidence of
+  :mod:`~sim_core.identify.confidence` (SNR over a statistical threshold, prominence,
+  support and spread across windows): *confirmed* or *tentative*.
+* ``"window"``: one Hann-windowed record of at most ``window_s`` (the paper's single FFT of
+  a crossing). Confidence (approximate, a heuristic): ``snr_db`` is the peak over the
+  median amplitude of the band, ``confidence = clip((snr_db - 3) / 12, 0, 1)``; a peak is
+  *confirmed* when its confidence reaches ``confirm_confidence`` and the previous estimate
+  had a peak within ``stability_hz``.
+
+Prominence is scipy.signal's topographic prominence of the peak bin of the amplitude
+spectrum, in the channel's unit. For ``"welch"``, ``confidence`` is the SNR's margin over
+the confirmation threshold mapped to 0..1 (0.5 at the threshold, 1 at 6 dB above it),
+times the support, a heuristic summary of the measures that decide the status.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,8 +53,11 @@ from scipy.signal import peak_prominences
 
 from sim_core.config import ConfigBase, param
 from sim_core.errors import ConfigError
+from sim_core.identify.averaging import AveragedSpectrum, AveragingConfig, average_psd, combine
+from sim_core.identify.confidence import assess_peaks
 from sim_core.identify.errors import IdentifyError
 from sim_core.identify.spectrum import Spectrum, amplitude_spectrum, find_peaks_in_band
+from sim_core.identify.vehicle_removal import LateralContactModel, recover_lateral_contact
 
 NS_PER_S = 1_000_000_000
 CHANNEL_AXIS = {"lateral": 1, "vertical": 2}
@@ -62,7 +85,26 @@ class EstimatorConfig(ConfigBase):
         0.02, unit="Hz", doc="peak drift allowed between estimates", gt=0.0
     )
     confirm_confidence: float = param(
-        0.5, doc="confidence needed to confirm a peak", ge=0.0, le=1.0
+        0.5, doc="confidence needed to confirm a peak (method window)", ge=0.0, le=1.0
+    )
+    method: str = param(
+        "welch",
+        doc="welch: windows and passes averaged; window: one record of window_s",
+        choices=("welch", "window"),
+    )
+    segment_s: float = param(
+        12.0, unit="s", doc="window of one periodogram (method welch)", gt=0.0
+    )
+    overlap_fraction: float = param(
+        0.5, doc="overlap of successive periodogram windows (method welch)", ge=0.0, lt=1.0
+    )
+    combine_passes: bool = param(
+        True, doc="average over every crossing since the last reset (method welch)"
+    )
+    remove_vehicle: bool = param(
+        True,
+        doc="lateral channel, method welch: analyse the contact-point response (the car's "
+        "own sway and roll removed through its model)",
     )
 
     def check(self) -> None:
@@ -76,6 +118,22 @@ class EstimatorConfig(ConfigBase):
             )
         if self.bridge_end_m <= self.bridge_start_m:
             raise ConfigError("bridge_end_m must exceed bridge_start_m")
+
+    @property
+    def removes_vehicle(self) -> bool:
+        """The contact-point response is analysed (welch, lateral, remove_vehicle)."""
+        return self.method == "welch" and self.channel == "lateral" and self.remove_vehicle
+
+    def averaging(self) -> AveragingConfig:
+        """The Welch settings of method welch."""
+        return AveragingConfig(
+            window_s=self.segment_s,
+            overlap_fraction=self.overlap_fraction,
+            pad_factor=self.pad_factor,
+            band_low_hz=self.band_low_hz,
+            band_high_hz=self.band_high_hz,
+            peak_count=self.peak_count,
+        )
 
 
 @dataclass(frozen=True)
@@ -102,6 +160,8 @@ class Estimate:
         spectrum: the amplitude spectrum analysed.
         final: made at the end of a crossing, over the whole crossing.
         pass_index: 0-based count of crossings since the last reset.
+        windows_combined, passes_combined: periodograms and crossings averaged (1 and 1
+            for method window).
     """
 
     window_start_ns: int
@@ -112,12 +172,15 @@ class Estimate:
     spectrum: Spectrum
     final: bool
     pass_index: int
+    windows_combined: int = 1
+    passes_combined: int = 1
 
 
 @dataclass
 class _Pass:
     t_ns: list[int] = field(default_factory=list)
     value: list[float] = field(default_factory=list)
+    gyro: list[tuple[float, float]] = field(default_factory=list)
     last_hop_ns: int | None = None
 
 
@@ -127,14 +190,46 @@ class OnlineEstimator:
     Both ``add_*`` methods return the estimates that the new sample completed (often none).
     """
 
-    def __init__(self, config: EstimatorConfig) -> None:
+    def __init__(
+        self, config: EstimatorConfig, vehicle: LateralContactModel | None = None
+    ) -> None:
+        """Args:
+            config: the settings.
+            vehicle: the test car's sway equation and IMU mount, needed when
+                ``config.removes_vehicle`` (see :meth:`for_scenario`).
+
+        Raises:
+            IdentifyError: the vehicle is needed but not given.
+        """
+        if config.removes_vehicle and vehicle is None:
+            raise IdentifyError(
+                "remove_vehicle needs the test car's model: build the estimator with "
+                "OnlineEstimator.for_scenario(config, scenario), or set remove_vehicle false"
+            )
         self.config = config
+        self.vehicle = vehicle if config.removes_vehicle else None
         self._axis = CHANNEL_AXIS[config.channel]
+        self._averaging = config.averaging()
         self.reset()
+
+    @classmethod
+    def for_scenario(cls, config: EstimatorConfig, scenario: Any) -> OnlineEstimator:
+        """An estimator that knows ``scenario``'s test car and IMU mount (for
+        ``remove_vehicle``; the model is taken only when the config uses it)."""
+        vehicle = None
+        if config.removes_vehicle:
+            from sim_core.vehicle.model import VehicleModel
+
+            imu = scenario.imu
+            vehicle = LateralContactModel.from_vehicle(
+                VehicleModel.from_config(scenario.test_car),
+                (imu.mount_x_m, imu.mount_y_m, imu.mount_z_m),
+            )
+        return cls(config, vehicle)
 
     def reset(self) -> None:
         """Forget all samples and estimates (also done on a jump back in time)."""
-        self._pending: deque[tuple[int, float]] = deque()
+        self._pending: deque[tuple[int, float, tuple[float, float]]] = deque()
         self._odom: deque[tuple[int, float]] = deque()
         self._pass = _Pass()
         self._on_bridge = False
@@ -142,6 +237,8 @@ class OnlineEstimator:
         self._last_imu_ns: int | None = None
         self._last_odom_ns: int | None = None
         self._previous_peaks: tuple[PeakResult, ...] = ()
+        self._completed: list[AveragedSpectrum] = []
+        self._pass_average: AveragedSpectrum | None = None
         self.resets = getattr(self, "resets", -1) + 1
 
     @property
@@ -149,12 +246,27 @@ class OnlineEstimator:
         """Crossings completed since the last reset."""
         return self._passes
 
-    def add_imu(self, t_ns: int, specific_force_mps2: NDArray[np.float64]) -> list[Estimate]:
-        """Add one IMU sample (body FLU specific force, m/s^2) stamped ``t_ns``."""
+    def add_imu(
+        self,
+        t_ns: int,
+        specific_force_mps2: NDArray[np.float64],
+        angular_velocity_rps: NDArray[np.float64] | None = None,
+    ) -> list[Estimate]:
+        """Add one IMU sample (body FLU specific force, m/s^2, and angular velocity, rad/s)
+        stamped ``t_ns``; the angular velocity is needed when the car is removed.
+
+        Raises:
+            IdentifyError: the car is removed and no angular velocity is given.
+        """
         if self._last_imu_ns is not None and t_ns < self._last_imu_ns:
             self.reset()
         self._last_imu_ns = t_ns
-        self._pending.append((t_ns, float(specific_force_mps2[self._axis])))
+        gyro = (0.0, 0.0)
+        if self.vehicle is not None:
+            if angular_velocity_rps is None:
+                raise IdentifyError("remove_vehicle needs the IMU's angular velocity")
+            gyro = (float(angular_velocity_rps[0]), float(angular_velocity_rps[1]))
+        self._pending.append((t_ns, float(specific_force_mps2[self._axis]), gyro))
         return self._drain()
 
     def add_odometry(self, t_ns: int, x_m: float) -> list[Estimate]:
@@ -181,7 +293,7 @@ class OnlineEstimator:
         out: list[Estimate] = []
         cfg = self.config
         while self._pending and self._last_odom_ns is not None:
-            t_ns, value = self._pending[0]
+            t_ns, value, gyro = self._pending[0]
             if t_ns > self._last_odom_ns:
                 break
             self._pending.popleft()
@@ -192,6 +304,7 @@ class OnlineEstimator:
             if on_bridge:
                 self._pass.t_ns.append(t_ns)
                 self._pass.value.append(value)
+                self._pass.gyro.append(gyro)
                 estimate = self._maybe_hop(t_ns)
                 if estimate is not None:
                     out.append(estimate)
@@ -199,6 +312,9 @@ class OnlineEstimator:
                 final = self._estimate(final=True)
                 if final is not None:
                     out.append(final)
+                if self._pass_average is not None and self.config.combine_passes:
+                    self._completed.append(self._pass_average)
+                self._pass_average = None
                 self._passes += 1
                 self._pass = _Pass()
             self._on_bridge = on_bridge
@@ -220,6 +336,8 @@ class OnlineEstimator:
         t = np.asarray(self._pass.t_ns, dtype=np.int64)
         if t.size < 8 or (t[-1] - t[0]) / NS_PER_S < cfg.min_window_s:
             return None
+        if cfg.method == "welch":
+            return self._welch_estimate(t, final=final)
         start = np.searchsorted(t, t[-1] - round(cfg.window_s * NS_PER_S))
         t = t[start:]
         x = np.asarray(self._pass.value[start:], dtype=np.float64)
@@ -244,16 +362,65 @@ class OnlineEstimator:
             pass_index=self._passes,
         )
 
+    def _welch_estimate(self, t: NDArray[np.int64], *, final: bool) -> Estimate | None:
+        """Method welch: the crossing so far (and the completed ones) averaged."""
+        cfg = self.config
+        x = np.asarray(self._pass.value, dtype=np.float64)
+        spacing_s = float(np.median(np.diff(t))) / NS_PER_S
+        rate_hz = 1.0 / spacing_s
+        if self.vehicle is not None:
+            gyro = np.asarray(self._pass.gyro, dtype=np.float64)
+            x = recover_lateral_contact(x, gyro, rate_hz, self.vehicle).acceleration_mps2
+        averaging = self._averaging
+        if averaging.band_high_hz > 0.5 * rate_hz:
+            averaging = averaging.replace(band_high_hz=0.5 * rate_hz)
+        try:
+            current = average_psd([[x]], rate_hz, averaging)
+        except IdentifyError:
+            return None
+        self._pass_average = current
+        combined = combine(current, *self._completed) if self._completed else current
+        spectrum = combined.amplitude_spectrum()
+        try:
+            found = combined.peaks()
+        except IdentifyError:
+            found = []
+        assessed = assess_peaks(combined, found) if found else []
+        peaks = []
+        for peak, measure in zip(found, assessed, strict=True):
+            margin = float(np.clip((measure.snr_db - measure.snr_threshold_db) / 12.0 + 0.5, 0, 1))
+            peaks.append(
+                PeakResult(
+                    frequency_hz=peak.frequency_hz,
+                    amplitude=peak.amplitude,
+                    prominence=_prominence(spectrum, peak.frequency_hz),
+                    snr_db=measure.snr_db,
+                    confidence=margin * measure.support,
+                    confirmed=measure.confirmed,
+                )
+            )
+        result = tuple(sorted(peaks, key=lambda p: p.frequency_hz))
+        self._previous_peaks = result
+        return Estimate(
+            window_start_ns=int(t[0]),
+            window_end_ns=int(t[-1]),
+            window_length_s=cfg.segment_s,
+            sample_rate_hz=rate_hz,
+            peaks=result,
+            spectrum=spectrum,
+            final=final,
+            pass_index=self._passes,
+            windows_combined=combined.n_windows,
+            passes_combined=combined.n_passes,
+        )
+
     def _describe(
         self, spectrum: Spectrum, band: tuple[float, float], f_hz: float, amplitude: float
     ) -> PeakResult:
         freq, amp = spectrum.frequency_hz, spectrum.amplitude
         in_band = (freq >= band[0]) & (freq <= band[1])
         floor = float(np.median(amp[in_band])) if np.any(in_band) else 0.0
-        nearest = int(np.argmin(np.abs(freq - f_hz)))
-        lo, hi = max(nearest - 1, 0), min(nearest + 2, amp.size)
-        index = lo + int(np.argmax(amp[lo:hi]))
-        prominence = float(peak_prominences(amp, [index])[0][0])
+        prominence = _prominence(spectrum, f_hz)
         snr_db = 20.0 * np.log10(amplitude / floor) if floor > 0.0 and amplitude > 0.0 else 0.0
         confidence = float(np.clip((snr_db - 3.0) / 12.0, 0.0, 1.0))
         stable = any(
@@ -267,3 +434,12 @@ class OnlineEstimator:
             confidence=confidence,
             confirmed=stable and confidence >= self.config.confirm_confidence,
         )
+
+
+def _prominence(spectrum: Spectrum, f_hz: float) -> float:
+    """Topographic prominence of the spectrum's local maximum nearest ``f_hz``."""
+    freq, amp = spectrum.frequency_hz, spectrum.amplitude
+    nearest = int(np.argmin(np.abs(freq - f_hz)))
+    lo, hi = max(nearest - 1, 0), min(nearest + 2, amp.size)
+    index = lo + int(np.argmax(amp[lo:hi]))
+    return float(peak_prominences(amp, [index])[0][0])

@@ -1,4 +1,5 @@
-"""The online estimator: finds known tones on a synthetic crossing, whatever the interleaving."""
+"""The online estimator: finds known tones on a synthetic crossing, whatever the interleaving;
+Welch averaging over windows and passes; the car removed from a real crossing."""
 
 from __future__ import annotations
 
@@ -6,7 +7,10 @@ import numpy as np
 import pytest
 
 from sim_core.errors import ConfigError
+from sim_core.identify.errors import IdentifyError
 from sim_core.identify.tracker import EstimatorConfig, OnlineEstimator
+from sim_core.scenario import preset
+from sim_core.vbi.simulate import run_crossing
 
 RATE_HZ = 200.0
 SPEED_MPS = 20.0
@@ -44,8 +48,12 @@ def run(estimator: OnlineEstimator, imu_first: bool, data=None):
     return out
 
 
+WINDOW = EstimatorConfig(method="window")
+WELCH = EstimatorConfig(remove_vehicle=False)
+
+
 def test_final_estimate_of_a_crossing_finds_both_tones() -> None:
-    estimates = run(OnlineEstimator(EstimatorConfig()), imu_first=True)
+    estimates = run(OnlineEstimator(WINDOW), imu_first=True)
     finals = [e for e in estimates if e.final]
     assert len(finals) == 1
     final = finals[0]
@@ -60,16 +68,18 @@ def test_final_estimate_of_a_crossing_finds_both_tones() -> None:
     assert np.all(np.diff([e.window_end_ns for e in hops]) == 1_000_000_000)
 
 
-def test_interleaving_does_not_change_the_estimates() -> None:
-    a = run(OnlineEstimator(EstimatorConfig()), imu_first=True)
-    b = run(OnlineEstimator(EstimatorConfig()), imu_first=False)
-    assert [(e.window_end_ns, [p.frequency_hz for p in e.peaks]) for e in a] == [
+@pytest.mark.parametrize("config", [WINDOW, WELCH], ids=["window", "welch"])
+def test_interleaving_does_not_change_the_estimates(config: EstimatorConfig) -> None:
+    a = run(OnlineEstimator(config), imu_first=True)
+    b = run(OnlineEstimator(config), imu_first=False)
+    assert a and [(e.window_end_ns, [p.frequency_hz for p in e.peaks]) for e in a] == [
         (e.window_end_ns, [p.frequency_hz for p in e.peaks]) for e in b
     ]
 
 
-def test_a_jump_back_in_time_resets_and_repeats_the_result() -> None:
-    estimator = OnlineEstimator(EstimatorConfig())
+@pytest.mark.parametrize("config", [WINDOW, WELCH], ids=["window", "welch"])
+def test_a_jump_back_in_time_resets_and_repeats_the_result(config: EstimatorConfig) -> None:
+    estimator = OnlineEstimator(config)
     first = run(estimator, imu_first=True)
     second = run(estimator, imu_first=True)  # the same stream again, as a looping replay
     assert estimator.resets == 1
@@ -79,8 +89,9 @@ def test_a_jump_back_in_time_resets_and_repeats_the_result() -> None:
 def test_vertical_channel_and_no_estimate_off_the_bridge() -> None:
     t_ns, force, odom_t, odom_x = crossing()
     estimates = run(
-        OnlineEstimator(EstimatorConfig(channel="vertical", bridge_start_m=5000.0,
-                                        bridge_end_m=6000.0)),
+        OnlineEstimator(
+            EstimatorConfig(channel="vertical", bridge_start_m=5000.0, bridge_end_m=6000.0)
+        ),
         imu_first=True,
         data=(t_ns, force, odom_t, odom_x),
     )
@@ -89,9 +100,93 @@ def test_vertical_channel_and_no_estimate_off_the_bridge() -> None:
 
 @pytest.mark.parametrize(
     "changes",
-    [{"band_low_hz": 2.0, "band_high_hz": 1.0}, {"min_window_s": 40.0}, {"channel": "roll"},
-     {"bridge_end_m": -1.0}],
+    [
+        {"band_low_hz": 2.0, "band_high_hz": 1.0},
+        {"min_window_s": 40.0},
+        {"channel": "roll"},
+        {"bridge_end_m": -1.0},
+    ],
 )
 def test_bad_settings_are_refused(changes: dict) -> None:
     with pytest.raises(ConfigError):
         EstimatorConfig(**changes)
+
+
+def _passes(count: int, gap_s: float = 10.0):
+    """``count`` synthetic crossings in one stream (the car back at -100 m after each)."""
+    parts = [crossing(seed=3 + p, start_s=p * (40.0 + gap_s)) for p in range(count)]
+    return tuple(np.concatenate([part[k] for part in parts]) for k in range(4))
+
+
+def test_welch_averages_windows_and_passes_and_confirms_the_tones() -> None:
+    estimates = run(OnlineEstimator(WELCH), imu_first=True, data=_passes(3))
+    finals = [e for e in estimates if e.final]
+    assert [e.passes_combined for e in finals] == [1, 2, 3]
+    # 25.5 s on the deck: 12 s windows at 50 % overlap give 3 per crossing.
+    assert [e.windows_combined for e in finals] == [3, 6, 9]
+    assert all(e.window_length_s == WELCH.segment_s for e in finals)
+    last = finals[-1]
+    assert [p.frequency_hz for p in last.peaks] == pytest.approx(list(TONES_HZ), rel=0.01)
+    assert all(p.confirmed and 0.0 < p.confidence <= 1.0 for p in last.peaks)
+    # Not combining passes: every crossing stands alone.
+    alone = run(
+        OnlineEstimator(WELCH.replace(combine_passes=False)), imu_first=True, data=_passes(3)
+    )
+    assert [e.passes_combined for e in alone if e.final] == [1, 1, 1]
+
+
+def test_welch_finds_a_weak_tone_that_one_window_misses() -> None:
+    """A 0.0005 amplitude tone at 1.15 Hz in 0.01 white noise, five crossings: the average
+    of 15 windows puts its peak within 1.5 % (not confirmed: the statistical threshold is
+    strict); one crossing's single record puts its largest peak on noise (at 1.58 Hz for
+    this draw; seeds 12-14 give 2.00, 1.80 and 1.09 Hz, two of them 'confirmed' by the
+    window method's heuristic, while Welch stays within 1.5 % on all four)."""
+    t_ns, force, odom_t, odom_x = _passes(5)
+    t = t_ns / 1e9
+    rng = np.random.default_rng(11)
+    force[:, 1] = 0.0005 * np.sin(2 * np.pi * 1.15 * t) + 0.01 * rng.standard_normal(t.size)
+    data = (t_ns, force, odom_t, odom_x)
+    welch = [e for e in run(OnlineEstimator(WELCH.replace(peak_count=1)), True, data) if e.final]
+    assert welch[-1].passes_combined == 5
+    assert welch[-1].peaks[0].frequency_hz == pytest.approx(1.15, rel=0.015)
+    single = [e for e in run(OnlineEstimator(WINDOW.replace(peak_count=1)), True, data) if e.final]
+    assert single[0].peaks[0].frequency_hz != pytest.approx(1.15, rel=0.05)
+
+
+def test_vehicle_removal_needs_the_car_and_its_gyro() -> None:
+    with pytest.raises(IdentifyError, match="for_scenario"):
+        OnlineEstimator(EstimatorConfig())
+    estimator = OnlineEstimator.for_scenario(EstimatorConfig(), preset("kph"))
+    assert estimator.vehicle is not None
+    with pytest.raises(IdentifyError, match="angular velocity"):
+        estimator.add_imu(0, np.array([0.0, 0.0, 9.81]))
+    # Vertical channel or method window: no model needed.
+    assert OnlineEstimator(EstimatorConfig(channel="vertical")).vehicle is None
+    assert OnlineEstimator(WINDOW).vehicle is None
+
+
+@pytest.mark.slow
+def test_removing_the_car_finds_the_first_lateral_mode_on_a_kph_crossing() -> None:
+    """One KPH crossing fed as the node feeds it (IMU specific force and gyro, odometry):
+    with the car removed, a peak lies within 3 % of the first lateral mode; without, the two
+    largest peaks are the car's own (1.3-2 Hz)."""
+    scenario = preset("kph")
+    result = run_crossing(scenario)
+    t_ns = np.round(result.t_s * 1e9).astype(np.int64)
+    l1 = float(result.modal_frequencies_hz[np.array(result.modal_kinds) == "lateral"][0])
+
+    def final(estimator: OnlineEstimator) -> list[float]:
+        out = []
+        for i in range(t_ns.size):
+            out += estimator.add_imu(
+                int(t_ns[i]), result.imu_specific_force_mps2[i], result.imu_angular_velocity_rps[i]
+            )
+            if i % 4 == 0:
+                out += estimator.add_odometry(int(t_ns[i]), float(result.x_m[i]))
+        return [p.frequency_hz for p in [e for e in out if e.final][-1].peaks]
+
+    config = EstimatorConfig(bridge_end_m=result.deck_length_m)
+    removed = final(OnlineEstimator.for_scenario(config, scenario))
+    raw = final(OnlineEstimator(config.replace(remove_vehicle=False)))
+    assert min(abs(f - l1) / l1 for f in removed) < 0.03
+    assert min(raw) > 1.0
