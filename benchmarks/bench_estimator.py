@@ -1,6 +1,8 @@
 """Cost of the online estimator per IMU sample (``make bench``): microseconds of the
-``add_imu`` calls that return an estimate (a hop: one windowed spectrum and peak search)
-and of those that only buffer a sample, at 200 Hz and 1 kHz IMU rates.
+``add_imu`` calls that return an estimate (a hop) and of those that only buffer a sample,
+at 200 Hz and 1 kHz IMU rates, for both methods: ``welch`` (the default: the car removed
+from the record so far, then every window's periodogram, their average and the
+confidence) and ``window`` (one windowed spectrum and peak search).
 
 Input: a synthetic lateral specific force (tones at 0.67 and 1.15 Hz plus noise) of a car
 crossing the 510 m deck at 20 m/s, with the whole odometry (50 Hz) given first, so that
@@ -15,6 +17,7 @@ import time
 import numpy as np
 
 from sim_core.identify.tracker import EstimatorConfig, OnlineEstimator
+from sim_core.scenario import preset
 
 SPEED_MPS = 20.0
 DURATION_S = 40.0
@@ -42,10 +45,11 @@ def _crossing(rate_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     )
 
 
-def _measure(rate_hz: float) -> tuple[list[float], list[float]]:
+def _measure(rate_hz: float, method: str) -> tuple[list[float], list[float]]:
     """Wall times (s) of the add_imu calls with and without an estimate."""
     t_ns, force, odom_t, odom_x = _crossing(rate_hz)
-    estimator = OnlineEstimator(EstimatorConfig())
+    gyro = np.zeros_like(force)
+    estimator = OnlineEstimator.for_scenario(EstimatorConfig(method=method), preset("kph"))
     for t, x in zip(odom_t, odom_x, strict=True):
         estimator.add_odometry(int(t), float(x))
     hops: list[float] = []
@@ -53,7 +57,7 @@ def _measure(rate_hz: float) -> tuple[list[float], list[float]]:
     clock = time.perf_counter
     for i in range(t_ns.size):
         start = clock()
-        out = estimator.add_imu(int(t_ns[i]), force[i])
+        out = estimator.add_imu(int(t_ns[i]), force[i], gyro[i])
         elapsed = clock() - start
         (hops if out else plain).append(elapsed)
     return hops, plain
@@ -61,14 +65,14 @@ def _measure(rate_hz: float) -> tuple[list[float], list[float]]:
 
 def main() -> None:
     """Print the per-call cost at each IMU rate."""
-    for rate in (200.0, 1000.0):
-        hops, plain = _measure(rate)
+    for method, rate in ((m, r) for m in ("welch", "window") for r in (200.0, 1000.0)):
+        hops, plain = _measure(rate, method)
         if not hops:
             print(f"estimator at {rate:6.0f} Hz: no estimate produced (car never on the deck?)")
             continue
         budget_us = 1e6 / rate
         print(
-            f"estimator at {rate:6.0f} Hz IMU: {len(hops):3d} hops, median "
+            f"estimator ({method:6s}) at {rate:6.0f} Hz IMU: {len(hops):3d} hops, median "
             f"{1e6 * np.median(hops):8.1f} us (max {1e6 * np.max(hops):8.1f} us); other "
             f"{len(plain):5d} samples median {1e6 * np.median(plain):6.1f} us "
             f"(p99 {1e6 * np.percentile(plain, 99):6.1f} us); sample period {budget_us:.0f} us"

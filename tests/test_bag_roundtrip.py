@@ -25,7 +25,13 @@ TONE_HZ = 0.8
 SPEED_MPS = 20.0
 START_X_M = -20.0
 # Estimator settings for the short synthetic crossing (deck 0..50 m, 2.5 s on it).
-ESTIMATOR = {"min_window_s": 1.0, "window_s": 2.0, "hop_s": 0.5, "bridge_end_m": 50.0}
+ESTIMATOR = {
+    "min_window_s": 1.0,
+    "window_s": 2.0,
+    "segment_s": 1.0,
+    "hop_s": 0.5,
+    "bridge_end_m": 50.0,
+}
 # What the simulator offers for its vehicle streams (qos.SENSOR_PUBLISHER).
 SENSOR = QosProfile(history="keep_last", depth=10000, reliability="reliable")
 LATCHED = QosProfile(depth=1, durability="transient_local")

@@ -133,6 +133,8 @@ class EstimatorConfig(ConfigBase):
             band_low_hz=self.band_low_hz,
             band_high_hz=self.band_high_hz,
             peak_count=self.peak_count,
+            # A record shorter than a window is used whole once it gives an estimate.
+            min_segment_s=min(self.min_window_s, self.segment_s),
         )
 
 

@@ -84,7 +84,9 @@ def test_the_node_fed_by_play_gives_what_identify_gives(
     config = estimator_config(
         scenario_module.preset("kph"), [f"{k}={v}" for k, v in ESTIMATOR.items()]
     )
-    offline = identify(BagReader(drive_bag), config).estimates
+    offline = identify(
+        BagReader(drive_bag), config, scenario=scenario_module.preset("kph")
+    ).estimates
     assert len(offline) >= 3 and offline[-1].final
     params = [arg for key, value in ESTIMATOR.items() for arg in ("-p", f"{key}:={value}")]
     estimator = spawn(["-m", "vbi_ros.nodes.estimator_node", "--ros-args", *params])

@@ -22,6 +22,8 @@ def estimate_dict(estimate: Estimate) -> dict[str, Any]:
         "window_end_s": estimate.window_end_ns / NS_PER_S,
         "window_length_s": estimate.window_length_s,
         "sample_rate_hz": estimate.sample_rate_hz,
+        "windows_combined": estimate.windows_combined,
+        "passes_combined": estimate.passes_combined,
         "peaks": [
             {
                 "frequency_hz": p.frequency_hz,

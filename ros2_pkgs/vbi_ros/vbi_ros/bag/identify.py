@@ -2,7 +2,8 @@
 
 The IMU and odometry messages are decoded (rosbags, from the bag's own schemas) and fed in
 log-time order to :class:`sim_core.identify.tracker.OnlineEstimator`, exactly as the
-estimator node feeds it (stamp and specific force through :mod:`vbi_ros.conversions`); the
+estimator node feeds it (stamp, specific force and angular velocity through
+:mod:`vbi_ros.conversions`); the
 tracker does not depend on the interleaving of the two streams, so the estimates equal the
 node's on a replay of the same bag. When the bag holds ``/bridge/modes`` (the model's
 ground truth), each peak of the result is compared with the nearest mode of the channel's
@@ -49,8 +50,12 @@ def identify(
     imu_topic: str = names.IMU,
     odometry_topic: str = names.ODOMETRY,
     modes_topic: str = names.BRIDGE_MODES,
+    scenario: Any | None = None,
 ) -> IdentifyResult:
     """Run the online estimator over the bag's IMU and odometry.
+
+    ``scenario`` gives the test car's model when the config removes the vehicle
+    (:meth:`OnlineEstimator.for_scenario`, as the node builds it).
 
     Raises:
         BagError: the bag has no IMU or no odometry topic, or a message does not decode.
@@ -62,7 +67,11 @@ def identify(
                 f"(topics: {', '.join(reader.topics) or 'none'})"
             )
     decode = reader.decoder()
-    estimator = OnlineEstimator(config)
+    estimator = (
+        OnlineEstimator.for_scenario(config, scenario)
+        if scenario is not None
+        else OnlineEstimator(config)
+    )
     result = IdentifyResult()
     wanted = [imu_topic, odometry_topic]
     if modes_topic in reader.topics:
@@ -70,8 +79,8 @@ def identify(
     for raw in reader.messages(topics=wanted):
         msg = decode(raw)
         if raw.topic == imu_topic:
-            t_ns, force, _ = conversions.imu_arrays(msg)
-            result.estimates += estimator.add_imu(t_ns, force)
+            t_ns, force, rate = conversions.imu_arrays(msg)
+            result.estimates += estimator.add_imu(t_ns, force, rate)
             result.imu_samples += 1
         elif raw.topic == odometry_topic:
             t_ns = conversions.time_to_ns(msg.header.stamp)

@@ -63,7 +63,13 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     config = estimator_config(scenario, args.set)
     reader = BagReader(args.bag)
     warnings = list(reader.warnings)
-    found = identify(reader, config, imu_topic=args.imu_topic, odometry_topic=args.odom_topic)
+    found = identify(
+        reader,
+        config,
+        imu_topic=args.imu_topic,
+        odometry_topic=args.odom_topic,
+        scenario=scenario,
+    )
     best = found.result
     if best is None:
         warnings.append(
