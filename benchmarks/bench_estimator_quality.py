@@ -1,84 +1,117 @@
-"""Quality of the lateral-frequency estimators on simulated KPH crossings (``make bench``).
+"""How well the lateral frequencies are identified: a Monte Carlo of KPH runs (issue #8).
 
-For each seed (and speed), one KPH crossing is simulated (``run_crossing``, wind, traffic,
-IMU noise) and the first two lateral modes of the bridge model (L1, L2) are estimated by:
+For each speed, wind speed and seed, one KPH run with ``--passes`` crossings of the test car
+(there and back, ``--gap-s`` between them; wind, traffic, road and IMU noise all seeded) is
+simulated offline (``run_crossing``), and its streams are fed, as the ROS graph feeds the
+estimator node (IMU at 200 Hz with its gyro, odometry at 50 Hz), to:
 
-* ``a  summary``: today's single-window on-bridge spectrum, ``spectral_summary`` of
-  ``sim_core.vbi.simulate`` (note: it reads ``acc_lateral_mps2``, the noise-free kinematic
-  acceleration of the mount, without gravity's roll share: better than an IMU gives);
-* ``a' imu 1win``: the same single Hann window on the IMU's lateral specific force;
-* ``b  avg``: Welch averaging over windows of that crossing (``sim_core.identify.averaging``);
-* ``c  avg+vr``: the same after vehicle removal (contact-point response,
-  ``sim_core.identify.vehicle_removal``);
-* ``d  N-pass avg`` / ``d  N-pass avg+vr``: the averaged spectra of N crossings pooled.
-  The N passes are N *independent* crossings (different seeds: independent wind, road,
-  traffic and noise); a true multi-pass scenario with one continuing wind field is not
-  built yet. Rows are all (or up to ``--max-subsets`` random) N-subsets of the seeds, so
-  they are not independent of each other;
-* ``e  SSI-cov``: pyOMA2 covariance-driven SSI (single channel, relaxed hard criteria, see
-  PEERS.md) on the on-bridge IMU channel (and after vehicle removal), decimated to 20 Hz;
-  its two "peaks" are the two most populated clusters of stable poles in the band (no
-  knowledge of the true frequencies). Skipped with a message when pyoma2 is missing.
+* ``estimator``: this project's estimator with its defaults, ``OnlineEstimator`` method
+  ``welch`` (12 s windows averaged over the crossing and the passes before it, the car's
+  own sway and roll removed through its model, ``sim_core.identify``);
+* ``paper``: the paper's method, one Hann-windowed FFT of one crossing's raw lateral IMU
+  channel (``OnlineEstimator`` method ``window``; "N passes" is its estimate of the N-th
+  crossing alone: the method does not combine crossings);
+* ``SSI-cov``: pyOMA2 1.4.3 covariance-driven stochastic subspace identification, the
+  reference operational modal analysis method, on the same on-bridge streams after the same
+  vehicle removal (single channel, decimated to 20 Hz, 80 block rows, orders up to 60,
+  relaxed hard criteria as PEERS.md advises); its estimates are the two most populated
+  clusters of stable poles in the band, with the poles of every pass pooled for N passes.
+  Skipped with a message when pyoma2 is missing.
 
-Each method reports its two largest peaks in 0.3-2 Hz; the error of a mode is that of the
-peak nearest to it, ``(f_peak - f_mode) / f_mode``. The table gives, per mode, the median
-signed error, the spread (half the 16-84 percentile range) and ``hit``: the share of cases
-with ``|error| < 3 %`` (a peak that is the mode, not a neighbour). ``conf`` is the share of
-cases where that hit is also "confirmed" by ``sim_core.identify.confidence``.
+Each method reports two frequencies in 0.3-2 Hz after the first pass and after the N-th;
+the error of a mode is that of the estimate nearest to it, ``|f - f_mode| / f_mode``, with
+the modal frequencies of the run's own bridge model as truth. The table gives per mode the
+median and the 84th percentile of the error over the seeds and the share within 3 %. The
+acceptance of issue #8 (median below 1.5 % with one pass and 0.5 % with five, for L1 and
+L2) is printed as met or not, from these numbers.
 
-Run: ``python benchmarks/bench_estimator_quality.py --seeds 10 --speeds-kmh 72 36 54 90``.
-Takes a few to 25 s per crossing (slower at low speed).
+Run: ``python benchmarks/bench_estimator_quality.py [--seeds 10] [--passes 5]
+[--speeds-kmh 72 ...] [--wind-mps 20 ...] [--figure PATH] [--jobs 2]``. Each 5-pass run
+simulates about 4 minutes (20-60 s of wall time on one core).
 """
 
 from __future__ import annotations
 
-import argparse
-import itertools
-import logging
 import os
-import sys
-import time
-from collections.abc import Sequence
-from dataclasses import dataclass, field
 
-import numpy as np
-from numpy.typing import NDArray
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")  # before numpy: one core per job
 
-from sim_core.identify.averaging import (
-    AveragedSpectrum,
-    AveragingConfig,
-    average_psd,
-    combine,
-    on_bridge_segments,
+import argparse  # noqa: E402
+import logging  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
+from concurrent.futures import ProcessPoolExecutor  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
+
+from sim_core.identify.tracker import Estimate, EstimatorConfig, OnlineEstimator  # noqa: E402
+from sim_core.identify.vehicle_removal import (  # noqa: E402
+    LateralContactModel,
+    recover_lateral_contact,
 )
-from sim_core.identify.confidence import assess_peaks
-from sim_core.identify.errors import IdentifyError
-from sim_core.identify.spectrum import amplitude_spectrum, find_peaks_in_band
-from sim_core.identify.vehicle_removal import recover_from_crossing
-from sim_core.scenario import preset
-from sim_core.vbi.simulate import run_crossing, spectral_summary
+from sim_core.scenario import Scenario, preset  # noqa: E402
+from sim_core.vbi.simulate import CrossingResult, run_crossing  # noqa: E402
+from sim_core.vehicle.model import VehicleModel  # noqa: E402
 
 BAND_HZ = (0.3, 2.0)
 HIT_FRACTION = 0.03
 SSI_RATE_HZ = 20.0
 SSI_BLOCK_ROWS = 80
 SSI_MAX_ORDER = 60
+TARGETS = {1: 0.015, 5: 0.005}  # issue #8: median error with one and with five passes
+METHODS = ("estimator", "paper", "SSI-cov")
 
 
-@dataclass
-class Case:
-    """Peaks of one method on one case (a crossing or a pooled set of crossings)."""
+@dataclass(frozen=True)
+class Run:
+    """The estimates of one run: method -> (after pass 1, after pass N), each two freqs."""
 
-    peaks_hz: list[float]
-    confirmed: list[bool] = field(default_factory=list)
-
-
-@dataclass
-class Crossing:
+    speed_kmh: float
+    wind_mps: float
     seed: int
-    modes_hz: NDArray[np.float64]
-    cases: dict[str, Case]
-    averaged: dict[str, AveragedSpectrum]
+    modes_hz: tuple[float, float]
+    estimates: dict[str, tuple[list[float], list[float]]]
+    wall_s: float
+
+
+def scenario_for(
+    seed: int, speed_kmh: float, wind_mps: float | None, passes: int, gap_s: float
+) -> Scenario:
+    """The KPH preset with the run's seed, car speed, wind speed and passes."""
+    base = preset("kph")
+    car = base.test_car.replace(
+        speed_mps=speed_kmh / 3.6, passes=passes, return_passes=True, pass_gap_s=gap_s
+    )
+    wind = base.wind if wind_mps is None else base.wind.replace(mean_speed_mps=wind_mps)
+    return base.replace(seed=seed, test_car=car, wind=wind)
+
+
+def feed(estimator: OnlineEstimator, result: CrossingResult) -> list[Estimate]:
+    """The record as the graph delivers it: IMU every sample, odometry every 4th (50 Hz)."""
+    t_ns = np.round(result.t_s * 1e9).astype(np.int64)
+    out: list[Estimate] = []
+    for i in range(t_ns.size):
+        out += estimator.add_imu(
+            int(t_ns[i]), result.imu_specific_force_mps2[i], result.imu_angular_velocity_rps[i]
+        )
+        if i % 4 == 0:
+            out += estimator.add_odometry(int(t_ns[i]), float(result.x_m[i]))
+    return out
+
+
+def _finals(estimates: list[Estimate], passes: int) -> tuple[list[float], list[float]]:
+    finals = [e for e in estimates if e.final]
+    if len(finals) < passes:
+        raise RuntimeError(f"{len(finals)} final estimates for {passes} passes")
+    return (
+        [p.frequency_hz for p in finals[0].peaks],
+        [p.frequency_hz for p in finals[passes - 1].peaks],
+    )
 
 
 def _ssi_available() -> bool:
@@ -92,8 +125,8 @@ def _ssi_available() -> bool:
     return True
 
 
-def _ssi_peaks(signal: NDArray[np.float64], rate_hz: float) -> list[float]:
-    """The two most populated clusters of stable SSI-cov poles in the band, Hz."""
+def ssi_poles(signal: NDArray[np.float64], rate_hz: float) -> NDArray[np.float64]:
+    """Frequencies of the stable SSI-cov poles in the band, Hz (any order)."""
     import warnings
 
     from pyoma2.algorithms import SSI
@@ -120,165 +153,207 @@ def _ssi_peaks(signal: NDArray[np.float64], rate_hz: float) -> list[float]:
         setup.run_by_name("ssi")
     result = alg.result
     if result is None or result.Fn_poles is None or result.Lab is None:
-        return []
+        return np.zeros(0)
     fn = np.asarray(result.Fn_poles, dtype=np.float64)
     stable = np.asarray(result.Lab) == 1
-    f = np.sort(fn[stable & np.isfinite(fn) & (fn >= BAND_HZ[0]) & (fn <= BAND_HZ[1])])
+    return fn[stable & np.isfinite(fn) & (fn >= BAND_HZ[0]) & (fn <= BAND_HZ[1])]
+
+
+def ssi_estimates(poles_hz: NDArray[np.float64]) -> list[float]:
+    """The medians of the two most populated clusters (relative gaps below 1 %), Hz."""
+    f = np.sort(poles_hz)
     if f.size == 0:
         return []
-    # clusters: runs of sorted frequencies with relative gaps below 1 %
-    breaks = np.flatnonzero(np.diff(f) / f[:-1] > 0.01) + 1
-    clusters = np.split(f, breaks)
+    clusters = np.split(f, np.flatnonzero(np.diff(f) / f[:-1] > 0.01) + 1)
     clusters.sort(key=lambda c: -c.size)
     return sorted(float(np.median(c)) for c in clusters[:2])
 
 
-def _peaks_of(averaged: AveragedSpectrum) -> Case:
-    try:
-        peaks = averaged.peaks(BAND_HZ, count=2)
-    except IdentifyError:
-        return Case([])
-    assessed = assess_peaks(averaged, peaks)
-    return Case([p.frequency_hz for p in peaks], [a.confirmed for a in assessed])
-
-
-def simulate(seed: int, speed_mps: float, cfg: AveragingConfig, with_ssi: bool) -> Crossing:
-    """One crossing and every single-crossing method on it."""
-    base = preset("kph")
-    scenario = base.replace(seed=seed, test_car=base.test_car.replace(speed_mps=speed_mps))
+def one_run(args: tuple[int, float, float | None, int, float, bool]) -> Run:
+    """Simulate one run and apply every method to it."""
+    seed, speed_kmh, wind_mps, passes, gap_s, with_ssi = args
+    start = time.perf_counter()
+    scenario = scenario_for(seed, speed_kmh, wind_mps, passes, gap_s)
     result = run_crossing(scenario)
     kinds = np.array(result.modal_kinds)
-    modes = np.asarray(result.modal_frequencies_hz[kinds == "lateral"][:2], dtype=np.float64)
-    rate = 1.0 / float(np.median(np.diff(result.t_s)))
-    on = result.on_bridge
-    raw = np.asarray(result.imu_specific_force_mps2[:, 1], dtype=np.float64)
-    recovered = recover_from_crossing(result, scenario).acceleration_mps2
-    cases: dict[str, Case] = {}
-    summary = spectral_summary(result, lateral_band_hz=BAND_HZ, count=2)
-    cases["a  summary"] = Case([row["frequency_hz"] for row in summary["lateral"]["peaks"]])
-    single = amplitude_spectrum(raw[on], rate)
-    cases["a' imu 1win"] = Case([p.frequency_hz for p in find_peaks_in_band(single, BAND_HZ)])
-    averaged = {
-        "raw": average_psd([on_bridge_segments(raw, on)], rate, cfg),
-        "vr": average_psd([on_bridge_segments(recovered, on)], rate, cfg),
-    }
-    cases["b  avg"] = _peaks_of(averaged["raw"])
-    cases["c  avg+vr"] = _peaks_of(averaged["vr"])
+    lateral = result.modal_frequencies_hz[kinds == "lateral"]
+    modes = (float(lateral[0]), float(lateral[1]))
+    deck = result.deck_length_m
+    estimates: dict[str, tuple[list[float], list[float]]] = {}
+    config = EstimatorConfig(bridge_end_m=deck)
+    estimates["estimator"] = _finals(
+        feed(OnlineEstimator.for_scenario(config, scenario), result), passes
+    )
+    paper = OnlineEstimator(config.replace(method="window"))
+    estimates["paper"] = _finals(feed(paper, result), passes)
     if with_ssi:
-        cases["e  SSI-cov"] = Case(_ssi_peaks(raw[on], rate))
-        cases["e  SSI-cov+vr"] = Case(_ssi_peaks(recovered[on], rate))
-    return Crossing(seed, modes, cases, averaged)
+        imu = scenario.imu
+        car = LateralContactModel.from_vehicle(
+            VehicleModel.from_config(scenario.test_car),
+            (imu.mount_x_m, imu.mount_y_m, imu.mount_z_m),
+        )
+        rate = 1.0 / float(np.median(np.diff(result.t_s)))
+        poles = []
+        for p in range(passes):
+            on = result.on_bridge & (result.pass_index == p)
+            contact = recover_lateral_contact(
+                result.imu_specific_force_mps2[on, 1],
+                result.imu_angular_velocity_rps[on],
+                rate,
+                car,
+            ).acceleration_mps2
+            poles.append(ssi_poles(contact, rate))
+        estimates["SSI-cov"] = (ssi_estimates(poles[0]), ssi_estimates(np.concatenate(poles)))
+    return Run(
+        speed_kmh,
+        wind_mps or scenario.wind.mean_speed_mps,
+        seed,
+        modes,
+        estimates,
+        time.perf_counter() - start,
+    )
 
 
-def _error_row(
-    cases: Sequence[Case], modes_hz: NDArray[np.float64], j: int
-) -> tuple[float, float, float, float]:
-    """Median signed error, spread (half 16-84 %), hit and confirmed shares for mode j."""
-    errors, confirmed = [], []
-    for case in cases:
-        if not case.peaks_hz:
-            errors.append(np.inf)
-            confirmed.append(False)
+def errors(runs: Sequence[Run], method: str, which: int, mode: int) -> NDArray[np.float64]:
+    """|relative error| of the estimate nearest to mode ``mode`` (0 or 1), per run; inf
+    where the method gave nothing. ``which``: 0 after the first pass, 1 after the last."""
+    out = []
+    for run in runs:
+        found = np.asarray(run.estimates[method][which], dtype=np.float64)
+        truth = run.modes_hz[mode]
+        out.append(float(np.min(np.abs(found - truth)) / truth) if found.size else np.inf)
+    return np.asarray(out)
+
+
+def report(runs: Sequence[Run], passes: int) -> list[str]:
+    """The table of one (speed, wind) group and the acceptance lines; returns the lines."""
+    first = runs[0]
+    lines = [
+        f"\nKPH, {first.speed_kmh:g} km/h, wind {first.wind_mps:g} m/s, {len(runs)} seeds "
+        f"({', '.join(str(r.seed) for r in runs)}), {passes} passes; modes L1 = "
+        f"{first.modes_hz[0]:.4f} Hz, L2 = {first.modes_hz[1]:.4f} Hz; error = |f - f_mode| "
+        "/ f_mode of the nearest estimate"
+    ]
+    head = f"{'method':10s} {'passes':>6s} |" + "".join(
+        f" L{j + 1} median    p84   <3% |" for j in range(2)
+    )
+    lines += [head, "-" * len(head)]
+    methods = [m for m in METHODS if m in first.estimates]
+    for method in methods:
+        for which, count in ((0, 1), (1, passes)):
+            row = f"{method:10s} {count:6d} |"
+            for mode in range(2):
+                e = errors(runs, method, which, mode)
+                finite = e[np.isfinite(e)]
+                median = float(np.median(e))
+                p84 = float(np.percentile(finite, 84)) if finite.size else float("inf")
+                hits = 100 * np.mean(e < HIT_FRACTION)
+                row += f" {100 * median:8.2f}% {100 * p84:6.2f}% {hits:4.0f}% |"
+            lines.append(row)
+    for count, target in TARGETS.items():
+        which = 0 if count == 1 else 1
+        if count != 1 and count != passes:
             continue
-        peaks = np.asarray(case.peaks_hz)
-        k = int(np.argmin(np.abs(peaks - modes_hz[j])))
-        errors.append((peaks[k] - modes_hz[j]) / modes_hz[j])
-        confirmed.append(bool(case.confirmed[k]) if case.confirmed else False)
-    e = np.asarray(errors)
-    finite = e[np.isfinite(e)]
-    median = float(np.median(finite)) if finite.size else float("nan")
-    spread = (
-        0.5 * float(np.percentile(finite, 84) - np.percentile(finite, 16))
-        if finite.size
-        else float("nan")
-    )
-    hits = np.abs(e) < HIT_FRACTION
-    return median, spread, float(np.mean(hits)), float(np.mean(hits & np.asarray(confirmed)))
-
-
-def pooled_cases(
-    crossings: Sequence[Crossing], n_passes: int, key: str, max_subsets: int
-) -> list[Case]:
-    """Peaks of the pooled averaged spectra of N-subsets of the crossings."""
-    subsets = list(itertools.combinations(range(len(crossings)), n_passes))
-    if len(subsets) > max_subsets:
-        rng = np.random.default_rng(0)
-        chosen = rng.choice(len(subsets), size=max_subsets, replace=False)
-        subsets = [subsets[i] for i in sorted(chosen)]
-    return [_peaks_of(combine(*(crossings[i].averaged[key] for i in s))) for s in subsets]
-
-
-def report(
-    crossings: Sequence[Crossing],
-    speed_kmh: float,
-    n_passes: int,
-    max_subsets: int,
-    cfg: AveragingConfig,
-) -> None:
-    """Print the table of one speed."""
-    modes = crossings[0].modes_hz
-    names = list(crossings[0].cases)
-    rows: list[tuple[str, list[Case]]] = [(n, [c.cases[n] for c in crossings]) for n in names]
-    if 1 < n_passes <= len(crossings):
-        for key, label in (("raw", "avg"), ("vr", "avg+vr")):
-            rows.append(
-                (
-                    f"d  {n_passes}-pass {label}",
-                    pooled_cases(crossings, n_passes, key, max_subsets),
-                )
+        for mode in range(2):
+            median = float(np.median(errors(runs, "estimator", which, mode)))
+            verdict = "met" if median < target else "NOT met"
+            lines.append(
+                f"  acceptance (issue #8): L{mode + 1}, {count} pass(es): median "
+                f"{100 * median:.2f} % against < {100 * target:g} %: {verdict}"
             )
-        rows.sort(key=lambda r: r[0][:2])
-    n_win = [c.averaged["raw"].n_windows for c in crossings]
-    print(
-        f"\nKPH, {speed_kmh:g} km/h, {len(crossings)} seeds "
-        f"({', '.join(str(c.seed) for c in crossings)}); averaging: {cfg.window_s:g} s windows, "
-        f"{100 * cfg.overlap_fraction:g} % overlap, {min(n_win)}-{max(n_win)} windows per "
-        f"crossing; modes L1 = {modes[0]:.4f} Hz, L2 = {modes[1]:.4f} Hz"
+    return lines
+
+
+def figure(runs: Sequence[Run], passes: int, path: Path) -> None:
+    """Error distributions per method, mode and pass count, as strips (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    methods = [m for m in METHODS if m in runs[0].estimates]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    rng = np.random.default_rng(0)
+    for mode, ax in enumerate(axes):
+        labels = []
+        for k, (method, which) in enumerate((m, w) for m in methods for w in (0, 1)):
+            e = 100 * errors(runs, method, which, mode)
+            e = np.where(np.isfinite(e), e, 100.0)
+            x = k + 0.15 * rng.uniform(-1, 1, e.size)
+            ax.plot(
+                x, np.maximum(e, 1e-3), "o", ms=4, alpha=0.7, color="C0" if which == 0 else "C1"
+            )
+            ax.plot([k - 0.3, k + 0.3], [np.median(e)] * 2, "k-", lw=2)
+            labels.append(f"{method}\n{1 if which == 0 else passes} pass{'es' if which else ''}")
+        for count, target in TARGETS.items():
+            ax.axhline(
+                100 * target,
+                color="C3" if count == 1 else "C2",
+                ls="--",
+                lw=1,
+                label=f"target, {count} pass{'es' if count > 1 else ''}",
+            )
+        ax.set_yscale("log")
+        ax.set_xticks(range(len(labels)), labels, fontsize=7)
+        ax.set_title(f"L{mode + 1} = {runs[0].modes_hz[mode]:.3f} Hz")
+        ax.grid(True, which="both", axis="y", alpha=0.3)
+    axes[0].set_ylabel("|f - f_mode| / f_mode (%)")
+    axes[0].legend(fontsize=7, loc="upper left")
+    first = runs[0]
+    fig.suptitle(
+        f"KPH, {first.speed_kmh:g} km/h, wind {first.wind_mps:g} m/s: {len(runs)} seeds, "
+        "median as bar",
+        fontsize=9,
     )
-    head = f"{'method':22s} {'cases':>5s} |"
-    for j in range(len(modes)):
-        head += f" L{j + 1} median  spread   hit  conf |"
-    print(head)
-    print("-" * len(head))
-    for name, cases in rows:
-        line = f"{name:22s} {len(cases):5d} |"
-        for j in range(len(modes)):
-            median, spread, hit, conf = _error_row(cases, modes, j)
-            conf_text = f"{100 * conf:4.0f}%" if cases and cases[0].confirmed else "    -"
-            line += f" {100 * median:+8.2f}% {100 * spread:6.2f}% {100 * hit:4.0f}% {conf_text} |"
-        print(line)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """Parse the options, run the crossings and print one table per speed."""
+    """Parse the options, run the Monte Carlo and print one table per speed and wind."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
-    parser.add_argument("--seeds", type=int, default=10, help="crossings per speed")
+    parser.add_argument("--seeds", type=int, default=10, help="runs per speed and wind")
     parser.add_argument("--first-seed", type=int, default=1)
+    parser.add_argument("--passes", type=int, default=5)
+    parser.add_argument("--gap-s", type=float, default=20.0, help="time between passes, s")
     parser.add_argument("--speeds-kmh", type=float, nargs="+", default=[72.0])
-    parser.add_argument("--passes", type=int, default=3, help="N of the N-pass rows")
-    parser.add_argument("--max-subsets", type=int, default=60)
-    parser.add_argument("--window-s", type=float, default=AveragingConfig().window_s)
-    args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
-    cfg = AveragingConfig(
-        window_s=args.window_s, band_low_hz=BAND_HZ[0], band_high_hz=BAND_HZ[1], peak_count=2
+    parser.add_argument(
+        "--wind-mps",
+        type=float,
+        nargs="+",
+        default=[None],
+        help="mean wind speeds (default: the preset's)",
     )
+    parser.add_argument("--jobs", type=int, default=2, help="runs in parallel")
+    parser.add_argument("--figure", type=Path, help="write the first group's figure here")
+    args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
     with_ssi = _ssi_available()
     if not with_ssi:
-        print(
-            "pyoma2 is not installed: the SSI-cov reference rows are skipped "
-            "(pip install pyoma-2==1.4.3)"
-        )
-    for speed_kmh in args.speeds_kmh:
-        crossings = []
-        for seed in range(args.first_seed, args.first_seed + args.seeds):
+        print("pyoma2 is not installed: the SSI-cov rows are skipped (pip install pyoma-2==1.4.3)")
+    for speed in args.speeds_kmh:
+        for wind in args.wind_mps:
+            jobs = [
+                (seed, speed, wind, args.passes, args.gap_s, with_ssi)
+                for seed in range(args.first_seed, args.first_seed + args.seeds)
+            ]
             start = time.perf_counter()
-            crossings.append(simulate(seed, speed_kmh / 3.6, cfg, with_ssi))
-            print(
-                f"  {speed_kmh:g} km/h seed {seed}: {time.perf_counter() - start:.1f} s",
-                file=sys.stderr,
-                flush=True,
-            )
-        report(crossings, speed_kmh, args.passes, args.max_subsets, cfg)
+            with ProcessPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
+                runs = []
+                for run in pool.map(one_run, jobs):
+                    runs.append(run)
+                    print(
+                        f"  {speed:g} km/h, seed {run.seed}: {run.wall_s:.1f} s",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+            print("\n".join(report(runs, args.passes)))
+            print(f"  ({time.perf_counter() - start:.0f} s wall for the group)")
+            if args.figure is not None:
+                figure(runs, args.passes, args.figure)
+                print(f"  figure: {args.figure}")
+                args.figure = None
 
 
 if __name__ == "__main__":

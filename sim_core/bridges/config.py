@@ -181,6 +181,12 @@ class CableStayedConfig(ConfigBase):
     main_cable_area_m2: float = param(
         0.0085, unit="m^2", doc="steel area of one main-span cable set (assumed, tuned)", gt=0.0
     )
+    lost_cables: tuple[int, ...] = param(
+        (),
+        doc="cable sets left out (damage scenarios): 0 .. n-1 side span and n .. 2n-1 main "
+        "span, each counted from the pylon outward (n = cables_per_side)",
+        ge=0,
+    )
     cable_youngs_pa: float = param(210.0e9, unit="Pa", doc="cable E_s (paper)", gt=0.0)
     cable_density_kg_m3: float = param(
         7800.0, unit="kg/m^3", doc="cable density (paper's steel)", gt=0.0
@@ -199,6 +205,12 @@ class CableStayedConfig(ConfigBase):
     def check(self) -> None:
         """Cables must fit their spans and the pylon anchors must sit on the shaft."""
         n = self.cables_per_side
+        bad = [k for k in self.lost_cables if k >= 2 * n]
+        if bad or len(set(self.lost_cables)) != len(self.lost_cables):
+            raise BridgeConfigError(
+                f"lost_cables = {list(self.lost_cables)} must name distinct cable sets "
+                f"0 .. {2 * n - 1}"
+            )
         side_last = self.side_first_anchor_m + (n - 1) * self.side_anchor_spacing_m
         main_last = self.main_first_anchor_m + (n - 1) * self.main_anchor_spacing_m
         if side_last >= self.side_span_m:

@@ -1,0 +1,125 @@
+"""Change detection (issue #8): does the drive-by estimate notice a lost stay cable?
+
+Two campaigns of ``--passes`` crossings each (there and back, KPH preset, 72 km/h): one on
+the intact bridge, one with cable sets left out (``BridgeConfig.cable_stayed.lost_cables``;
+default: set 27, the longest main-span stay, and, as a heavier case, sets 24-27). The two
+campaigns have independent seeds (wind, road, traffic, noise: two different days). Each
+crossing is identified on its own by this project's estimator (``OnlineEstimator``,
+method welch with the car removed, ``combine_passes`` off, so that each pass gives one
+independent estimate); the pass estimates nearest to the intact campaign's L1 (the median
+of its passes' lowest peaks below 1 Hz, no model knowledge) form the two sets compared by
+``sim_core.identify.confidence.detect_change`` (Welch's t-test, 1 % level). The model's own frequencies before and after are printed
+next to it: the estimate can only see what the lateral channel carries.
+
+Run: ``python benchmarks/bench_change_detection.py [--passes 5] [--seed 1] [--jobs 2]``.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")  # before numpy: one core per job
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
+from concurrent.futures import ProcessPoolExecutor  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_estimator_quality import feed, scenario_for  # noqa: E402
+
+from sim_core.bridges import build_bridge  # noqa: E402
+from sim_core.identify.confidence import FrequencyEstimate, detect_change  # noqa: E402
+from sim_core.identify.tracker import EstimatorConfig, OnlineEstimator  # noqa: E402
+from sim_core.scenario import Scenario  # noqa: E402
+from sim_core.vbi.simulate import run_crossing  # noqa: E402
+
+DAMAGES: dict[str, tuple[int, ...]] = {"stay 27 lost": (27,), "stays 24-27 lost": (24, 25, 26, 27)}
+
+
+def damaged(scenario: Scenario, lost: tuple[int, ...]) -> Scenario:
+    """The scenario with the cable sets ``lost`` left out."""
+    bridge = scenario.bridge
+    return scenario.replace(
+        bridge=bridge.replace(cable_stayed=bridge.cable_stayed.replace(lost_cables=lost))
+    )
+
+
+def campaign(args: tuple[int, tuple[int, ...], int]) -> list[list[float]]:
+    """Per-pass lateral frequency estimates (each pass alone) of one campaign."""
+    seed, lost, passes = args
+    scenario = damaged(scenario_for(seed, 72.0, None, passes, 20.0), lost)
+    result = run_crossing(scenario)
+    config = EstimatorConfig(bridge_end_m=result.deck_length_m, combine_passes=False)
+    finals = [e for e in feed(OnlineEstimator.for_scenario(config, scenario), result) if e.final]
+    return [[p.frequency_hz for p in e.peaks] for e in finals]
+
+
+def reference_hz(per_pass: Sequence[Sequence[float]]) -> float:
+    """The intact campaign's L1: the median over its passes of each pass's lowest
+    estimate below 1 Hz (no model knowledge), Hz."""
+    low = [min(f for f in found if f < 1.0) for found in per_pass if any(f < 1.0 for f in found)]
+    if not low:
+        raise RuntimeError("no pass of the intact campaign found a peak below 1 Hz")
+    return float(np.median(low))
+
+
+def lateral_modes(lost: tuple[int, ...]) -> list[float]:
+    """The model's lateral frequencies (the first two), Hz."""
+    scenario = damaged(scenario_for(1, 72.0, None, 1, 20.0), lost)
+    modes = build_bridge(scenario.bridge).modes(scenario.solver.n_modes)
+    kinds = np.array(modes.kinds)
+    return [float(f) for f in np.asarray(modes.frequencies_hz)[kinds == "lateral"][:2]]
+
+
+def nearest(per_pass: Sequence[Sequence[float]], reference_hz: float) -> list[float]:
+    """Each pass's estimate nearest to the reference (NaN if a pass found none)."""
+    return [
+        float(min(found, key=lambda f: abs(f - reference_hz))) if found else float("nan")
+        for found in per_pass
+    ]
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Run the intact and the damaged campaigns and print the comparison."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--passes", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
+    jobs = [(args.seed, (), args.passes)] + [
+        (args.seed + 1000 * (k + 1), lost, args.passes) for k, lost in enumerate(DAMAGES.values())
+    ]
+    with ProcessPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
+        campaigns = list(pool.map(campaign, jobs))
+    reference = reference_hz(campaigns[0])
+    intact_modes = lateral_modes(())
+    before = nearest(campaigns[0], reference)
+    print(
+        f"change detection, KPH 72 km/h, {args.passes} passes per campaign, lateral channel; "
+        f"intact campaign's L1 (median of its passes) {reference:.4f} Hz (model "
+        f"{intact_modes[0]:.4f})"
+    )
+    print(f"  intact per-pass L1: {', '.join(f'{f:.4f}' for f in before)} Hz")
+    for (name, lost), per_pass in zip(DAMAGES.items(), campaigns[1:], strict=True):
+        after = nearest(per_pass, reference)
+        change = detect_change(
+            FrequencyEstimate.from_samples(before), FrequencyEstimate.from_samples(after)
+        )
+        model = lateral_modes(lost)
+        true_shift = 100.0 * (model[0] - intact_modes[0]) / intact_modes[0]
+        print(
+            f"  {name}: per-pass L1 {', '.join(f'{f:.4f}' for f in after)} Hz -> shift "
+            f"{change.shift_hz:+.4f} Hz ({change.shift_percent:+.2f} %), t = "
+            f"{change.z_score:+.2f}, p = {change.p_value:.3g}: "
+            f"{'SIGNIFICANT' if change.significant else 'not significant'} at 1 %; the "
+            f"model's L1 moved {true_shift:+.2f} % ({model[0]:.4f} Hz)"
+        )
+
+
+if __name__ == "__main__":
+    main()
