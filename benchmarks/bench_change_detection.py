@@ -4,12 +4,14 @@ Two campaigns of ``--passes`` crossings each (there and back, KPH preset, 72 km/
 the intact bridge, one with cable sets left out (``BridgeConfig.cable_stayed.lost_cables``;
 default: set 27, the longest main-span stay, and, as a heavier case, sets 24-27). The two
 campaigns have independent seeds (wind, road, traffic, noise: two different days). Each
-crossing is identified on its own by this project's estimator (``OnlineEstimator``,
-method welch with the car removed, ``combine_passes`` off, so that each pass gives one
-independent estimate); the pass estimates nearest to the intact campaign's L1 (the median
-of its passes' lowest peaks below 1 Hz, no model knowledge) form the two sets compared by
-``sim_core.identify.confidence.detect_change`` (Welch's t-test, 1 % level). The model's own frequencies before and after are printed
-next to it: the estimate can only see what the lateral channel carries.
+crossing is identified on its own by this project's estimator (``OnlineEstimator``, method
+welch with the car removed, ``combine_passes`` off, its three largest peaks), so that each
+pass gives one independent estimate. The reference is the intact campaign's L1: the median
+of its passes' lowest peaks below 1 Hz (no model knowledge). Each pass's peak nearest to it,
+within 10 % (a pass without one did not see the mode and is left out), forms the two sets
+that ``sim_core.identify.confidence.detect_change`` compares (Welch's t-test, 1 % level).
+The model's own frequencies before and after are printed next to it: the estimate can only
+see what the lateral channel carries.
 
 Run: ``python benchmarks/bench_change_detection.py [--passes 5] [--seed 1] [--jobs 2]``.
 """
@@ -38,6 +40,8 @@ from sim_core.identify.tracker import EstimatorConfig, OnlineEstimator  # noqa: 
 from sim_core.scenario import Scenario  # noqa: E402
 from sim_core.vbi.simulate import run_crossing  # noqa: E402
 
+#: A pass's peak counts as its L1 estimate within this fraction of the reference.
+MATCH_FRACTION = 0.1
 DAMAGES: dict[str, tuple[int, ...]] = {"stay 27 lost": (27,), "stays 24-27 lost": (24, 25, 26, 27)}
 
 
@@ -54,7 +58,7 @@ def campaign(args: tuple[int, tuple[int, ...], int]) -> list[list[float]]:
     seed, lost, passes = args
     scenario = damaged(scenario_for(seed, 72.0, None, passes, 20.0), lost)
     result = run_crossing(scenario)
-    config = EstimatorConfig(bridge_end_m=result.deck_length_m, combine_passes=False)
+    config = EstimatorConfig(bridge_end_m=result.deck_length_m, combine_passes=False, peak_count=3)
     finals = [e for e in feed(OnlineEstimator.for_scenario(config, scenario), result) if e.final]
     return [[p.frequency_hz for p in e.peaks] for e in finals]
 
@@ -77,11 +81,14 @@ def lateral_modes(lost: tuple[int, ...]) -> list[float]:
 
 
 def nearest(per_pass: Sequence[Sequence[float]], reference_hz: float) -> list[float]:
-    """Each pass's estimate nearest to the reference (NaN if a pass found none)."""
-    return [
-        float(min(found, key=lambda f: abs(f - reference_hz))) if found else float("nan")
-        for found in per_pass
-    ]
+    """Each pass's estimate nearest to the reference, NaN where none lies within
+    ``MATCH_FRACTION`` of it (that pass did not see the mode; it is left out)."""
+    out = []
+    for found in per_pass:
+        best = min(found, key=lambda f: abs(f - reference_hz)) if found else float("nan")
+        close = abs(best - reference_hz) <= MATCH_FRACTION * reference_hz
+        out.append(float(best) if close else float("nan"))
+    return out
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -104,7 +111,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         f"intact campaign's L1 (median of its passes) {reference:.4f} Hz (model "
         f"{intact_modes[0]:.4f})"
     )
-    print(f"  intact per-pass L1: {', '.join(f'{f:.4f}' for f in before)} Hz")
+    print(f"  intact per-pass L1: {', '.join(f'{f:.4f}' for f in before)} Hz (nan: not seen)")
     for (name, lost), per_pass in zip(DAMAGES.items(), campaigns[1:], strict=True):
         after = nearest(per_pass, reference)
         change = detect_change(
