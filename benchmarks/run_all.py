@@ -1,8 +1,9 @@
-"""Run every ``benchmarks/bench_*.py`` in turn; each prints its own figures."""
+"""Run every ``benchmarks/bench_*.py`` in turn, each in its own process with its defaults
+(so that each sets its own BLAS threads before numpy loads); each prints its own figures."""
 
 from __future__ import annotations
 
-import runpy
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -14,12 +15,17 @@ def main() -> int:
     if not scripts:
         print("no benchmarks found", file=sys.stderr)
         return 1
+    failed = []
     for script in scripts:
         print(f"== {script.stem}", flush=True)
         start = time.perf_counter()
-        module = runpy.run_path(str(script), run_name="benchmark")
-        module["main"]()
+        done = subprocess.run([sys.executable, str(script)], check=False)
+        if done.returncode != 0:
+            failed.append(f"{script.stem} (exit status {done.returncode})")
         print(f"   ({time.perf_counter() - start:.1f} s)\n", flush=True)
+    if failed:
+        print(f"failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
     return 0
 
 
