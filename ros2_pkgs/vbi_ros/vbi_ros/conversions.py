@@ -124,12 +124,15 @@ def odometry_message(
     pitch_rad: float,
     roll_rate_rps: float,
     pitch_rate_rps: float,
+    yaw_rad: float = 0.0,
 ) -> Odometry:
     """Ground-truth odometry of the test car: pose in ``map``, twist in ``base_link``.
 
     The simulation knows the state exactly, so the covariances stay zero (REP 105: the
-    pose of ``base_link`` in ``map``). With the small body angles of the model the map-axis
-    velocity is also the body-axis one (the error is of the order of the angle, < 1e-2).
+    pose of ``base_link`` in ``map``). ``velocity_mps`` is the body-axis velocity (FLU);
+    with the small body angles of the model it is the map-axis one turned by the heading
+    ``yaw_rad`` (0 driving toward +x, pi on a return pass; the error of neglecting roll and
+    pitch is of the order of the angle, < 1e-2).
     """
     msg = Odometry()
     msg.header.stamp = ns_to_time(t_ns)
@@ -139,7 +142,7 @@ def odometry_message(
     v = np.asarray(velocity_mps, dtype=float)
     pose = msg.pose.pose
     pose.position.x, pose.position.y, pose.position.z = (float(c) for c in p)
-    pose.orientation = quaternion_from_rpy(roll_rad, pitch_rad, 0.0)
+    pose.orientation = quaternion_from_rpy(roll_rad, pitch_rad, yaw_rad)
     twist = msg.twist.twist
     twist.linear.x, twist.linear.y, twist.linear.z = (float(c) for c in v)
     twist.angular.x, twist.angular.y = float(roll_rate_rps), float(pitch_rate_rps)

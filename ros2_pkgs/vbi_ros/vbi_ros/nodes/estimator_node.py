@@ -4,8 +4,10 @@ Subscribes ``/vehicle/imu/data_raw`` and ``/vehicle/odom`` (reliable: every samp
 every hop of :class:`sim_core.identify.tracker.OnlineEstimator`,
 ``/estimator/lateral_frequencies`` (FrequencyEstimate, reliable), ``/estimator/spectrum``
 (Spectrum, reliable) and ``/diagnostics``. The estimator's settings are its parameters (the
-fields of ``EstimatorConfig``); by default the deck extent comes from the scenario. A jump
-back in time (a looping replay) resets it. With ``result_file`` set, it writes there (JSON)
+fields of ``EstimatorConfig``); by default the deck extent comes from the scenario, and so
+does the test car's model that the default method needs to remove the car's own response
+(``OnlineEstimator.for_scenario``; the IMU's gyro is used with it). A jump back in time (a
+looping replay) resets it. With ``result_file`` set, it writes there (JSON)
 every final estimate (one per crossing) and the modes it heard on ``/bridge/modes``, which
 ``vbi launch`` prints next to each other at the end of a run.
 """
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +24,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 from sensor_msgs.msg import Imu
 from vbi_interfaces.msg import (
     FrequencyEstimate,
@@ -39,13 +43,25 @@ from vbi_ros.results import estimate_dict, modes_dicts
 METHOD = "hann-fft-zeropad-logparabolic"
 
 
-def estimate_message(estimate: Estimate, channel: str) -> FrequencyEstimate:
+def method_name(config: EstimatorConfig) -> str:
+    """The ``method`` field of the estimates: window, or Welch with or without the car
+    removed (the contact-point response)."""
+    if config.method == "window":
+        return METHOD
+    return "welch-" + ("contact-point-" if config.removes_vehicle else "") + METHOD
+
+
+#: Most queued messages of one stream taken in one callback (see :func:`queued`).
+_BURST = 64
+
+
+def estimate_message(estimate: Estimate, channel: str, method: str = METHOD) -> FrequencyEstimate:
     """The FrequencyEstimate of one estimate."""
     msg = FrequencyEstimate()
     msg.header.stamp = conversions.ns_to_time(estimate.window_end_ns)
     msg.header.frame_id = names.IMU_FRAME
     msg.channel = channel
-    msg.method = METHOD + ("-final" if estimate.final else "")
+    msg.method = method + ("-final" if estimate.final else "")
     msg.peaks = [
         PeakEstimate(
             frequency_hz=p.frequency_hz,
@@ -60,8 +76,8 @@ def estimate_message(estimate: Estimate, channel: str) -> FrequencyEstimate:
     msg.window_start = conversions.ns_to_time(estimate.window_start_ns)
     msg.window_end = conversions.ns_to_time(estimate.window_end_ns)
     msg.window_length_s = estimate.window_length_s
-    msg.windows_combined = 1
-    msg.passes_combined = 1
+    msg.windows_combined = estimate.windows_combined
+    msg.passes_combined = estimate.passes_combined
     return msg
 
 
@@ -76,6 +92,21 @@ def spectrum_message(estimate: Estimate, channel: str) -> Spectrum:
     msg.unit = "m/s^2 (amplitude)"
     msg.channels = [SpectrumChannel(name=channel, power=spectrum.amplitude.tolist())]
     return msg
+
+
+def queued(subscription: Subscription, first: Any, limit: int = _BURST) -> Iterator[Any]:
+    """``first``, then up to ``limit`` messages already queued on ``subscription``, in order.
+
+    A graph at factor 0 sends bursts: taking them in one callback costs one executor round per
+    burst instead of one per message (the estimator takes the streams in any interleaving).
+    """
+    yield first
+    with subscription.handle:
+        for _ in range(limit):
+            taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+            if taken is None:
+                return
+            yield taken[0]
 
 
 def estimator_defaults(scenario: object) -> EstimatorConfig:
@@ -105,7 +136,8 @@ class EstimatorNode(Node):
         )
         self.finals: list[dict[str, Any]] = []
         self.modes: list[dict[str, Any]] = []
-        self.estimator = OnlineEstimator(self.config)
+        # The car's model (from the scenario) when the config removes it.
+        self.estimator = OnlineEstimator.for_scenario(self.config, scenario)
         self.estimates_published = 0
         self.last_final: Estimate | None = None
         self.estimate_pub = self.create_publisher(
@@ -115,8 +147,10 @@ class EstimatorNode(Node):
         self.diagnostics_pub = self.create_publisher(
             DiagnosticArray, names.DIAGNOSTICS, qos.RELIABLE
         )
-        self.create_subscription(Imu, names.IMU, self._on_imu, qos.SENSOR_LOSSLESS)
-        self.create_subscription(Odometry, names.ODOMETRY, self._on_odometry, qos.SENSOR_LOSSLESS)
+        self.imu_sub = self.create_subscription(Imu, names.IMU, self._on_imu, qos.SENSOR_LOSSLESS)
+        self.odometry_sub = self.create_subscription(
+            Odometry, names.ODOMETRY, self._on_odometry, qos.SENSOR_LOSSLESS
+        )
         self.create_subscription(ModalFrequencies, names.BRIDGE_MODES, self._on_modes, qos.LATCHED)
         self._resets_seen = 0
 
@@ -138,19 +172,23 @@ class EstimatorNode(Node):
         tmp.replace(path)  # atomic: a reader never sees half a file
 
     def _on_imu(self, msg: Imu) -> None:
-        t_ns, force, _ = conversions.imu_arrays(msg)
-        self._publish(self.estimator.add_imu(t_ns, force))
+        for sample in queued(self.imu_sub, msg):
+            t_ns, force, rate = conversions.imu_arrays(sample)
+            self._publish(self.estimator.add_imu(t_ns, force, rate))
 
     def _on_odometry(self, msg: Odometry) -> None:
-        t_ns = conversions.time_to_ns(msg.header.stamp)
-        self._publish(self.estimator.add_odometry(t_ns, msg.pose.pose.position.x))
+        for sample in queued(self.odometry_sub, msg):
+            t_ns = conversions.time_to_ns(sample.header.stamp)
+            self._publish(self.estimator.add_odometry(t_ns, sample.pose.pose.position.x))
 
     def _publish(self, estimates: list[Estimate]) -> None:
         if self.estimator.resets != self._resets_seen:
             self._resets_seen = self.estimator.resets
             self.get_logger().info("time jumped back: estimator reset")
         for estimate in estimates:
-            self.estimate_pub.publish(estimate_message(estimate, self.config.channel))
+            self.estimate_pub.publish(
+                estimate_message(estimate, self.config.channel, method_name(self.config))
+            )
             self.spectrum_pub.publish(spectrum_message(estimate, self.config.channel))
             self.estimates_published += 1
             if estimate.final:

@@ -38,6 +38,8 @@ from vbi_ros.nodes.runner import run_node, use_sim_time
 from vbi_ros.parameters import ParameterError, declare_scenario
 
 DEFAULT_EXCLUDE = r"^/(rosout|parameter_events)$"
+#: Most messages of one topic taken in one callback (see :meth:`RecorderNode._on_message`).
+_BURST = 64
 
 
 def bag_profile(profile: QoSProfile) -> bag_qos.QosProfile:
@@ -243,6 +245,19 @@ class RecorderNode(Node):
         if not self._tf_written:
             self._write_tf_static(now_ns)
         self.writer.write(topic, now_ns, data)
+        # Take what else has queued up on this topic in the same callback (a graph at factor 0
+        # sends bursts): one executor round per burst instead of one per message. They are
+        # logged at this receive time (the clock does not move inside a callback); the bound
+        # keeps the clock and the other topics from waiting long.
+        subscription = self.subscriptions_by_topic.get(topic)
+        if subscription is None:
+            return
+        with subscription.handle:
+            for _ in range(_BURST):
+                taken = subscription.handle.take_message(subscription.msg_type, True)
+                if taken is None:
+                    break
+                self.writer.write(topic, now_ns, taken[0])
 
     def _write_tf_static(self, t_ns: int) -> None:
         latched = bag_qos.QosProfile(depth=1, durability="transient_local")

@@ -12,10 +12,12 @@ specific force with gravity, FLU ``imu_link``); every ``odometry_every``-th inst
 ``/vehicle/gnss/fix`` (WGS84 from :data:`sim_core.geodesy.KPH_DATUM`, with seeded white
 noise of ``gnss_sigma_m``); once, latched, ``/bridge/modes`` (the model's modes, ground
 truth); at 1 Hz of sim time ``/diagnostics``. Pacing: ``real_time_factor`` simulated
-seconds per wall second, 0 = as fast as possible. The node starts only when
-``min_*_subscribers`` subscriptions match its topics, and the streams
-are offered reliable (:data:`vbi_ros.qos.SENSOR_PUBLISHER`), so a recorder or estimator
-started with it misses nothing; at the end it waits until they have acknowledged every
+seconds per wall second, 0 = as fast as possible (then the messages of a few IMU instants
+go out together, in their order). The node starts only when
+``min_*_subscribers`` reliable subscriptions match its topics (best-effort ones, such as
+rclpy's time source on ``/clock``, do not count), and the streams are offered reliable
+(:data:`vbi_ros.qos.SENSOR_PUBLISHER`), so a recorder or estimator started with it misses
+nothing; at the end it waits (up to ``linger_s`` per stream) until they have acknowledged every
 sample. The samples are those of ``vbi simulate`` for the same scenario and seed, bit for bit.
 """
 
@@ -30,6 +32,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, NavSatFix
 from vbi_interfaces.msg import ModalFrequencies, WindField
@@ -44,6 +48,12 @@ from vbi_ros.parameters import declare_ranged, declare_scenario
 
 #: Wall time the node spends stepping before it lets the executor take messages, s.
 _SLICE_S = 0.02
+#: Most IMU instants whose messages are published together, as fast as possible.
+_BURST = 16
+#: Default of ``odometry_every``: /vehicle/odom at every n-th IMU sample.
+ODOMETRY_EVERY = 4
+#: Default of ``gnss_rate_hz``: rate of /vehicle/gnss/fix, Hz.
+GNSS_RATE_HZ = 10.0
 
 
 class SimulatorNode(Node):
@@ -79,10 +89,15 @@ class SimulatorNode(Node):
             3600.0,
         )
         self.odometry_every = declare_ranged(
-            self, "odometry_every", 4, "publish /vehicle/odom at every n-th IMU sample", 1, 1000
+            self,
+            "odometry_every",
+            ODOMETRY_EVERY,
+            "publish /vehicle/odom at every n-th IMU sample",
+            1,
+            1000,
         )
         self.gnss_rate_hz = declare_ranged(
-            self, "gnss_rate_hz", 10.0, "rate of /vehicle/gnss/fix [Hz]", 0.1, 100.0
+            self, "gnss_rate_hz", GNSS_RATE_HZ, "rate of /vehicle/gnss/fix [Hz]", 0.1, 100.0
         )
         self.gnss_sigma_m = declare_ranged(
             self,
@@ -96,15 +111,25 @@ class SimulatorNode(Node):
             self,
             "min_imu_subscribers",
             0,
-            "start when this many subscriptions match the IMU and the odometry topics",
+            "start when this many reliable subscriptions match the IMU and the odometry topics",
             0,
             64,
         )
         self.min_gnss_subscribers = declare_ranged(
-            self, "min_gnss_subscribers", 0, "start when this many match the GNSS topic", 0, 64
+            self,
+            "min_gnss_subscribers",
+            0,
+            "start when this many reliable ones match the GNSS topic",
+            0,
+            64,
         )
         self.min_clock_subscribers = declare_ranged(
-            self, "min_clock_subscribers", 0, "start when this many match /clock", 0, 64
+            self,
+            "min_clock_subscribers",
+            0,
+            "start when this many reliable ones match /clock",
+            0,
+            64,
         )
         self.start_timeout_s = declare_ranged(
             self,
@@ -161,6 +186,7 @@ class SimulatorNode(Node):
             conversions.modal_frequencies_message(0, self.scenario.name, freqs, kinds, damping)
         )
         self.samples_published = 0
+        self._pending: list[VehicleSample] = []
         self.wind_wait_s = 0.0
         self.max_iterations = 0
         self.done = False
@@ -217,7 +243,20 @@ class SimulatorNode(Node):
             return
         if not self._started and not self._start(now):
             return
-        deadline = now + _SLICE_S
+        try:
+            self._step_until(now + _SLICE_S)
+        finally:
+            self._publish_pending()
+
+    def _step_until(self, deadline: float) -> None:
+        """Step until the wall-clock ``deadline`` (s), the pace, the wind or the end stops it.
+
+        As fast as possible, the samples of up to :data:`_BURST` IMU instants are published
+        together (the same messages in the same order, a few ms of wall time later), so
+        that the subscribers take them in one wake-up instead of one each.
+        """
+        burst = _BURST if self.real_time_factor == 0.0 else 1
+        diagnostics_every = max(1, round(self.scenario.imu.rate_hz))
         while time.monotonic() < deadline:
             if self.sim.done:
                 self._finish()
@@ -238,7 +277,17 @@ class SimulatorNode(Node):
             if self.stream is not None:
                 self.stream.discard_before(self.sim.t_s)
             if sample is not None:
-                self._publish(sample)
+                self._pending.append(sample)
+                k = self.samples_published + len(self._pending) - 1
+                # A sample that carries /diagnostics goes out at once: they report the
+                # simulation's state at that sample.
+                if len(self._pending) >= burst or k % diagnostics_every == 0:
+                    self._publish_pending()
+
+    def _publish_pending(self) -> None:
+        pending, self._pending = self._pending, []
+        for sample in pending:
+            self._publish(sample)
 
     def _missing_subscribers(self) -> str:
         """The first topic with fewer matched subscriptions than asked for ('' if none)."""
@@ -250,9 +299,24 @@ class SimulatorNode(Node):
         )
         for publisher, topic, count in wanted:
             matched = publisher.get_subscription_count()
+            if matched >= count > 0:
+                matched = self._reliable_matched(publisher, matched)
             if matched < count:
                 return f"only {matched} of {count} subscribers matched {topic}"
         return ""
+
+    def _reliable_matched(self, publisher: Publisher, matched: int) -> int:
+        """Matched subscriptions of ``publisher`` that take every sample (reliable ones).
+
+        Best-effort subscriptions (rclpy's time source on /clock in every sim-time node, a
+        viewer) match too, but must not start the run before the recorder has subscribed: the
+        graph tells them apart by their QoS.
+        """
+        infos = self.get_subscriptions_info_by_topic(publisher.topic_name)
+        best_effort = sum(
+            1 for info in infos if info.qos_profile.reliability != ReliabilityPolicy.RELIABLE
+        )
+        return min(len(infos) - best_effort, matched - best_effort)
 
     def _start(self, now: float) -> bool:
         missing = self._missing_subscribers()
@@ -295,17 +359,26 @@ class SimulatorNode(Node):
             )
 
     def _finish(self) -> None:
-        # Reliable streams: wait (up to linger_s) until every subscriber has acknowledged
-        # every sample, so that ending the process loses nothing.
-        for publisher in (self.clock_pub, self.imu_pub, self.odom_pub, self.gnss_pub):
-            publisher.wait_for_all_acked(Duration(seconds=self.linger_s))
+        self._publish_pending()
+        # Reliable streams: wait (up to linger_s per stream) until every subscriber has
+        # acknowledged every sample, so that ending the process loses nothing: a sample a busy
+        # subscriber missed is sent again only after the writer's next heartbeat. The streams
+        # are acknowledged concurrently, so one deadline serves them all; it ends the wait as
+        # soon as the last stream is acknowledged.
+        streams = (self.clock_pub, self.imu_pub, self.odom_pub, self.gnss_pub)
+        stepped = time.monotonic()
+        deadline = stepped + self.linger_s * len(streams)
+        for publisher in streams:
+            left = max(deadline - time.monotonic(), 0.0)
+            publisher.wait_for_all_acked(Duration(seconds=left))
         self._finished_wall = time.monotonic()
         wall = self._finished_wall - self._wall_start
         self._publish_diagnostics(final=True)
         self.get_logger().info(
             f"crossing done: {self.samples_published} IMU samples, {self.sim.duration_s:g} s "
-            f"simulated in {wall:.1f} s wall (x{self.sim.duration_s / max(wall, 1e-9):.2f}), "
-            f"waited {self.wind_wait_s:.2f} s for wind"
+            f"simulated in {wall:.2f} s wall (x{self.sim.duration_s / max(wall, 1e-9):.2f}), "
+            f"waited {self.wind_wait_s:.2f} s for wind, "
+            f"{self._finished_wall - stepped:.2f} s for acknowledgements"
         )
 
     # -- publishing -------------------------------------------------------------------------
@@ -327,11 +400,12 @@ class SimulatorNode(Node):
                 conversions.odometry_message(
                     t_ns,
                     sample.position_m,
-                    sample.velocity_mps,
+                    sample.velocity_body_mps,
                     roll_rad=sample.roll_rad,
                     pitch_rad=sample.pitch_rad,
                     roll_rate_rps=sample.roll_rate_rps,
                     pitch_rate_rps=sample.pitch_rate_rps,
+                    yaw_rad=sample.yaw_rad,
                 )
             )
         if k % self.gnss_every == 0:

@@ -29,6 +29,9 @@ from vbi_ros import conversions, names, qos
 from vbi_ros.nodes.runner import run_node, use_sim_time
 from vbi_ros.parameters import declare_ranged, declare_scenario
 
+#: Most queued /clock ticks taken in one callback (see :meth:`WindNode._on_clock`).
+_BURST = 1000
+
 
 class WindNode(Node):
     """Publishes the scenario's wind field ``lookahead_s`` ahead of ``/clock``."""
@@ -67,7 +70,7 @@ class WindNode(Node):
         self.anemometer_pub = self.create_publisher(
             Vector3Stamped, names.WIND_ANEMOMETER, qos.SENSOR
         )
-        self.create_subscription(Clock, names.CLOCK, self._on_clock, qos.CLOCK)
+        self.clock_sub = self.create_subscription(Clock, names.CLOCK, self._on_clock, qos.CLOCK)
         self.get_logger().info(
             f"wind field: {self.generator.n_points} stations, {1 / self.generator.dt_s:g} Hz, "
             f"V0 = {wind.mean_speed_mps:g} m/s, lookahead {self.lookahead_s:g} s"
@@ -78,7 +81,18 @@ class WindNode(Node):
 
     def _on_clock(self, msg: Clock) -> None:
         self._clock_seen = True
-        self._publish_until(conversions.time_to_ns(msg.clock))
+        # Ticks queued behind this one (a graph at factor 0 sends bursts) are taken here too:
+        # publishing up to each tick in turn publishes what publishing up to the latest does,
+        # in the same order, at one executor round per burst instead of one per tick.
+        clock_ns = conversions.time_to_ns(msg.clock)
+        sub = self.clock_sub
+        with sub.handle:
+            for _ in range(_BURST):
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                clock_ns = max(clock_ns, conversions.time_to_ns(taken[0].clock))
+        self._publish_until(clock_ns)
 
     def _row(self, index: int) -> tuple[int, np.ndarray]:
         t_s = index * self.generator.dt_s
