@@ -153,8 +153,8 @@ def cable_stayed_frame(config: BridgeConfig) -> FrameModel:
     lost = set(c.lost_cables)
     spans = ((side_x, c.side_cable_area_m2, 0), (main_x, c.main_cable_area_m2, c.cables_per_side))
     for xs_span, area, first in spans:
-        for k, (x, z) in enumerate(zip(xs_span, levels, strict=True)):
-            if first + k in lost:
+        for j, (x, z) in enumerate(zip(xs_span, levels, strict=True)):
+            if first + j in lost:
                 continue  # a damage scenario: this cable set is gone
             anchor = frame.add_node((x, 0.0, c.deck_anchor_height_m), "deck")
             frame.rigid_link(deck_at[round(float(x), 6)], anchor)

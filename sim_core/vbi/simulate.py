@@ -530,9 +530,9 @@ def spectral_summary(
     For each channel, the ``count`` largest peaks in the band (Hann window, 4x padding,
     log-parabolic refinement) of the test car's acceleration while its mass centre is on
     the deck on its first pass (one crossing, as in the paper; several passes are
-    combined by ``sim_core.identify.averaging``); each peak is paired with the nearest model frequency of the matching kind
-    ("lateral" for the lateral channel, "vertical" for the vertical one, any kind when the
-    model has no kinds), with the relative error.
+    combined by ``sim_core.identify.averaging``); each peak is paired with the nearest model
+    frequency of the matching kind ("lateral" for the lateral channel, "vertical" for the
+    vertical one, any kind when the model has no kinds), with the relative error.
     """
     mask = result.on_bridge & (result.pass_index == 0)
     if mask.sum() < 16:

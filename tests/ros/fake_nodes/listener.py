@@ -2,8 +2,11 @@
 
 ``python -m tests.ros.fake_nodes.listener OUT.npz EXPECTED``: subscribes
 ``/vehicle/imu/data_raw``, ``/vehicle/odom``, ``/vehicle/gnss/fix`` (reliable, as the
-estimator and the recorder do) and ``/clock``; a second after it has EXPECTED IMU samples
-(0: never), or on SIGINT or SIGTERM, writes ``imu_t_ns``, ``imu_force`` (K, 3),
+estimator and the recorder do) and ``/clock``; once it has EXPECTED IMU samples (0: never)
+and the odometry and GNSS samples that go with them at the simulator's default rates (or
+``_LINGER_S`` after the last IMU sample, whichever comes first: a reliable sample the reader
+missed is resent only at the writer's next heartbeat, every few seconds), or on SIGINT or
+SIGTERM, writes ``imu_t_ns``, ``imu_force`` (K, 3),
 ``imu_rate`` (K, 3), ``odom_t_ns``, ``odom_xyz`` (M, 3), ``gnss_t_ns``, ``gnss_lla`` (G, 3),
 ``clock_t_ns`` and ``clock_publishers`` (the most publishers of ``/clock`` seen at once).
 """
@@ -19,6 +22,12 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, NavSatFix
 from vbi_ros import conversions, names, qos
 from vbi_ros.nodes.runner import run_node
+from vbi_ros.nodes.simulator_node import GNSS_RATE_HZ, ODOMETRY_EVERY
+
+#: The KPH preset's IMU rate, Hz (GNSS every IMU_RATE_HZ / GNSS_RATE_HZ samples).
+IMU_RATE_HZ = 200.0
+_POLL_S = 0.1
+_LINGER_S = 8.0
 
 
 class Listener(Node):
@@ -40,12 +49,19 @@ class Listener(Node):
     def _on_imu(self, msg: Imu) -> None:
         self.imu.append(conversions.imu_arrays(msg))
         if self.expected_imu and len(self.imu) == self.expected_imu:
-            # Take what was published after the last IMU sample (odometry, GNSS), then end:
+            # Take what was published with the IMU samples (odometry, GNSS), then end:
             # run_node ends the node when done is set and calls close().
-            self.create_timer(1.0, self._finish)
+            self._waiting = 0
+            self.create_timer(_POLL_S, self._finish_when_complete)
 
-    def _finish(self) -> None:
-        self.done = True
+    def _finish_when_complete(self) -> None:
+        n = self.expected_imu
+        complete = len(self.odom) >= -(-n // ODOMETRY_EVERY) and len(self.gnss) >= -(
+            -n // round(IMU_RATE_HZ / GNSS_RATE_HZ)
+        )
+        self._waiting += 1
+        if complete or self._waiting * _POLL_S >= _LINGER_S:
+            self.done = True
 
     def _on_odom(self, msg: Odometry) -> None:
         p = msg.pose.pose.position

@@ -114,9 +114,13 @@ def canonical_copy(
     A live recording logs each message at its receive time under ``/clock``, which varies with
     delivery order from run to run. The copy logs every message that begins with a stamp
     (``Header`` or ``Time``) at that stamp, keeps the recorded log time of the others, and
-    writes the messages sorted by (log time, topic, recorded order). The same scenario and seed
-    then give the same bag, byte for byte (``make bag``). ``exclude_topics`` are left out
-    (e.g. ``/diagnostics``, whose values are wall-clock measurements).
+    writes the messages sorted by (log time, topic, recorded order). Each message is decoded
+    and encoded again (rosbags' CDR serializer, the bag's own schemas): rclpy's serializer
+    leaves the alignment padding between fields (e.g. after a ``uint8``) uninitialised, so two
+    runs that publish the same values could differ in those bytes; the copy zeroes them and
+    changes nothing else. The same scenario and seed then give the same bag, byte for byte
+    (``make bag``). ``exclude_topics`` are left out (e.g. ``/diagnostics``, whose values are
+    wall-clock measurements).
 
     Raises:
         BagError: the input cannot be read. BagWriteError: ``output`` exists.
@@ -131,6 +135,9 @@ def canonical_copy(
     )
     stamped = {t.name for t in topics if _starts_with_stamp(t.definition)}
     keep = {t.name for t in topics}
+    decode = reader.decoder()
+    store = reader.typestore()
+    msgtypes = {t.name: t.msgtype for t in topics}
     rows = []
     for order, message in enumerate(reader.messages()):
         if message.topic not in keep:
@@ -139,7 +146,8 @@ def canonical_copy(
         if message.topic in stamped:
             stamp = message_stamp_ns(bytes(message.data))
             t_ns = t_ns if stamp is None else stamp
-        rows.append((t_ns, message.topic, order, bytes(message.data)))
+        data = bytes(store.serialize_cdr(decode(message), msgtypes[message.topic]))
+        rows.append((t_ns, message.topic, order, data))
     rows.sort(key=lambda row: row[:3])
     writer = BagWriter(target)
     try:
