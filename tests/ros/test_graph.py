@@ -164,8 +164,9 @@ def test_killing_the_wind_node_stops_the_graph(ros_env: dict[str, str]) -> None:
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="the car's own gust and road-roll response and the 1.7 Hz modes outrank both lateral "
-    "modes in 0.3-2 Hz (the estimate is 1.33 and 1.67 Hz); see README, 'What the test car sees'",
+    reason="with the car removed the estimate finds the first lateral mode (0.657 Hz), but the "
+    "second (1.146 Hz) stays below the wind's force on the car and the 1.7 Hz modes (the "
+    "estimate is 0.657 and 1.66 Hz); see README, 'What the test car sees'",
 )
 def test_full_kph_crossing_identifies_the_lateral_modes(
     ros_env: dict[str, str], tmp_path: Path
