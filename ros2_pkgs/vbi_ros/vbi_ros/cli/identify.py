@@ -103,12 +103,21 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     ]
     if best is not None:
         kind = "final" if best.final else "last (crossing not finished)"
+        if config.method == "welch":
+            span = (
+                f"{best.windows_combined} windows of {best.window_length_s:g} s from "
+                f"{best.passes_combined} pass{'es' if best.passes_combined != 1 else ''}"
+                f"{', car removed' if config.removes_vehicle else ''}"
+            )
+        else:
+            span = f"one window of {best.window_length_s:.2f} s"
         lines.append(
-            f"{kind} estimate over {best.window_length_s:.2f} s ending at "
-            f"{best.window_end_ns / 1e9:.3f} s, {config.channel} peaks:"
+            f"{kind} estimate ({span}) ending at {best.window_end_ns / 1e9:.3f} s, "
+            f"{config.channel} peaks (*: confirmed):"
         )
         for index, peak in enumerate(best.peaks):
-            text = f"  {peak.frequency_hz:8.4f} Hz  snr {peak.snr_db:5.1f} dB"
+            mark = "*" if peak.confirmed else " "
+            text = f" {mark}{peak.frequency_hz:8.4f} Hz  snr {peak.snr_db:5.1f} dB"
             if errors:
                 error = errors[index]
                 text += (
