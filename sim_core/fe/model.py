@@ -252,41 +252,13 @@ class StructuralModel:
         Raises:
             DeckRangeError: ``x_m`` outside [0, deck_length_m].
         """
-        x = float(x_m)
-        if not -1e-9 <= x <= self.deck_length_m + 1e-9:
-            raise DeckRangeError(
-                f"deck station x_m = {x_m!r} m is outside [0, {self.deck_length_m:g}] m"
-            )
-        xs = self._deck_x - self._deck_x[0]
-        e = int(np.clip(np.searchsorted(xs, x, side="right") - 1, 0, xs.size - 2))
-        length = xs[e + 1] - xs[e]
-        s = (x - xs[e]) / length
-        n1, n2 = 1.0 - s, s
-        h1, h2 = 1 - 3 * s**2 + 2 * s**3, length * (s - 2 * s**2 + s**3)
-        h3, h4 = 3 * s**2 - 2 * s**3, length * (-(s**2) + s**3)
-        d1, d2 = (-6 * s + 6 * s**2) / length, 1 - 4 * s + 3 * s**2
-        d3, d4 = (6 * s - 6 * s**2) / length, -2 * s + 3 * s**2
-        y, h = float(y_m), float(height_m)
-        local = np.zeros((3, 12))  # columns: ux..rz of node i, then of node j
-        # Axis displacements and rotations at the point as rows over the 12 nodal DOFs.
-        ux = np.array([n1, 0, 0, 0, 0, 0, n2, 0, 0, 0, 0, 0])
-        uy = np.array([0, h1, 0, 0, 0, h2, 0, h3, 0, 0, 0, h4])
-        uz = np.array([0, 0, h1, 0, -h2, 0, 0, 0, h3, 0, -h4, 0])
-        rx = np.array([0, 0, 0, n1, 0, 0, 0, 0, 0, n2, 0, 0])
-        rz = np.array([0, d1, 0, 0, 0, d2, 0, d3, 0, 0, 0, d4])
-        ry = -np.array([0, 0, d1, 0, -d2, 0, 0, 0, d3, 0, -d4, 0])
-        local[0] = ux + h * ry - y * rz
-        local[1] = uy - h * rx
-        local[2] = uz + y * rx
-        rows = self._deck_t[6 * e : 6 * e + 12, :]
-        return sp.csr_matrix(local @ rows)
+        return self.deck_point_operators(np.array([float(x_m)]), y_m, height_m=height_m)
 
     def deck_point_operators(
         self, x_m: np.ndarray, y_m: float, *, height_m: float = 0.0
     ) -> sp.csr_matrix:
         """The operators of :meth:`deck_point_operator` for S stations at once, stacked:
-        (3 S, n_dof), rows 3 s .. 3 s + 2 for station ``x_m[s]`` (same equations, built in
-        one sparse product instead of S).
+        (3 S, n_dof), rows 3 s .. 3 s + 2 for station ``x_m[s]``, built in one sparse product.
 
         Raises:
             DeckRangeError: a station outside [0, deck_length_m].

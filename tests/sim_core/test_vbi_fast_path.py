@@ -79,6 +79,9 @@ def test_closed_form_vehicle_step_equals_the_newmark_trial() -> None:
 
 
 def test_stacked_deck_operators_equal_the_pointwise_ones(kph_model) -> None:  # type: ignore[no-untyped-def]
+    """Rows 3 s .. 3 s + 2 of the stacked operator are station s's, whatever the other
+    stations (deck_point_operator, checked against the beam's closed forms in
+    test_fe_beam.py, is the one-station case)."""
     rng = np.random.default_rng(3)
     length = kph_model.deck_length_m
     x = np.concatenate([[0.0, length], rng.uniform(0.0, length, 40)])
