@@ -19,6 +19,11 @@ f_c``), each integrated by Newmark's average acceleration method. Each step:
 The converged state satisfies both subsystems' equations with the same contact forces to
 within ``tol``, i.e. the monolithic coupled Newmark step (a test compares the two).
 
+Implementation: step 1's inputs depend only on time and are tabulated for blocks of steps
+(:class:`CoupledSolver`); each vehicle solve of step 3 is the closed form of one Newmark
+step, affine in the contact motion (``VehicleGroup.response_terms``); the contact rows of a
+vehicle driving toward -x are in its body axes (lateral rows negated).
+
 Deck aerodynamic loads are evaluated with the deck state at the start of the step (their
 motion-dependent part, aerodynamic damping, lags by one step, an O(dt) error that is small
 for dt far below the modal periods); vehicle wind loads depend only on position and time.
