@@ -8,10 +8,14 @@ deck (or for ``solver.duration_s``) and records the test car at the IMU rate.
 :class:`CrossingSimulation` is the stepping form that the ROS simulator node drives;
 :func:`run_crossing` runs it to the end.
 
+With ``test_car.passes`` > 1 the car crosses several times (:mod:`sim_core.vehicle.passes`),
+one vehicle group per pass, all stepped together.
+
 Random streams (``Scenario.rng(name)``): ``"wind"``, ``"road.test_car"``,
-``"road.traffic"``, ``"imu"``; the same seed gives the same output bit for bit. The IMU
-noise is drawn sample by sample (accelerometer, then gyro), so a live run that stops early
-holds exactly the first samples of the offline run.
+``"road.test_car.return"`` (the mirrored lane of return passes), ``"road.traffic"``,
+``"imu"``; the same seed gives the same output bit for bit. The IMU noise is drawn sample by
+sample (accelerometer, then gyro), so a live run that stops early holds exactly the first
+samples of the offline run.
 """
 
 from __future__ import annotations
@@ -172,10 +176,10 @@ class VehicleSample:
         t_s: time, s. x_m: mass-centre station along the deck axis (map x), m.
         on_bridge: the mass centre is on the deck, 0 <= x <= L.
         speed_mps: forward speed, m/s.
-        position_m: mass centre in ``map`` (x, lane offset + sway, bounce from the static
-            state), m; the deck's design line is z = 0.
+        position_m: mass centre in ``map`` (x, lane offset + sway along map y, bounce from
+            the static state), m; the deck's design line is z = 0.
         velocity_mps: its rate in ``map``, m/s (:attr:`velocity_body_mps` in FLU).
-        roll_rad, pitch_rad: body attitude (yaw is zero), rad.
+        roll_rad, pitch_rad: body attitude (yaw: :attr:`yaw_rad`, 0 or pi), rad.
         roll_rate_rps, pitch_rate_rps: their rates (noise-free), rad/s.
         acceleration_mps2: kinematic acceleration of the IMU mount (3,) FLU, no gravity.
         specific_force_mps2, angular_velocity_rps: IMU outputs (3,) FLU, with noise, bias
