@@ -8,6 +8,10 @@ import time
 
 
 def main() -> int:
+    # As the real nodes do (vbi_ros.nodes.runner), take SIGINT explicitly: a process started
+    # from a non-interactive shell's background job inherits SIGINT ignored, and Python then
+    # installs no KeyboardInterrupt handler of its own.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     args = sys.argv[1:]
     behaviour = args[args.index("--ros-args") + 2].split(":=")[1]  # the node name
     print(f"started {behaviour} {' '.join(args)}", flush=True)
