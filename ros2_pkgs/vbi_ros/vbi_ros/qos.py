@@ -63,7 +63,8 @@ LATCHED = QoSProfile(
 # /clock: reliable so that every step reaches the nodes that pace on it (rosbag2's player and
 # Gazebo use a reliable, keep-last clock too), with a history deep enough that a recorder behind
 # by a few seconds of an as-fast-as-possible run still gets every tick. rclpy's time source
-# subscribes with its own depth-1 profile, which matches this one.
+# subscribes best effort with depth 1 (seen in the graph), which matches this offer: a node's
+# sim-time clock follows the newest tick and may skip some, which its timers tolerate.
 CLOCK = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=1000,
