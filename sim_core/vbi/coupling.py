@@ -39,7 +39,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import block_diag
 
 from sim_core.road.roughness import RoadProfile
 from sim_core.vbi.bridge import BridgeSubsystem, ContactRows, ContactTable, DeckLoadOperator
@@ -154,9 +153,6 @@ class CoupledSolver:
         groups = [lane.group for lane in self.lanes]
         self._k = _flat([np.tile(g.model.element_stiffness, g.n_vehicles) for g in groups])
         self._c = _flat([np.tile(g.model.element_damping, g.n_vehicles) for g in groups])
-        # z -> z S of every vehicle at once (block diagonal over the vehicles, flat order).
-        blocks = [g.force_feedback.T for g in groups for _ in range(g.n_vehicles)]
-        self._feedback = block_diag(*blocks) if blocks else np.zeros((0, 0))
         self._sign = _flat(
             [np.tile(g.element_sign, g.n_vehicles) for g in groups]
         )  # map component per body component along each contact's element
@@ -249,6 +245,18 @@ class CoupledSolver:
             forces = self.deck_load.deck_forces(i * self.bridge.dt_s, displacement, velocity)
         return self.deck.load(forces)
 
+    def _feedback(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``z -> z S`` vehicle by vehicle (S of :meth:`VehicleGroup.response_terms`), flat:
+        one (n_veh, n_e) @ (n_e, n_e) product per lane, not a (P, P) block-diagonal one."""
+        if not self.lanes:
+            return np.zeros(0)
+        return np.concatenate(
+            [
+                (z[part].reshape(lane.group.n_vehicles, -1) @ lane.group.force_feedback).ravel()
+                for lane, part in zip(self.lanes, self._slices, strict=True)
+            ]
+        )
+
     def _split(self, values: NDArray[np.float64]) -> list[NDArray[np.float64]]:
         return [
             values[part].reshape(lane.group.n_vehicles, -1)
@@ -330,7 +338,7 @@ class CoupledSolver:
             deck_r = rows.gather(u)
             deck_rate = rows.gather(v) + (deck_r - previous_rows.gather(u)) / dt
             z = self._k * deck_r + self._c * deck_rate + road_z
-            forces = g0 - z + self._feedback @ z
+            forces = g0 - z + self._feedback(z)
             if not any_on_deck:
                 # No wheel on the deck: the vehicles do not depend on the bridge.
                 u = self.bridge.trial(np.zeros(self.bridge.n))

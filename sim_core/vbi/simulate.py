@@ -282,27 +282,30 @@ class CrossingSimulation:
         self.speed_mps = float(car_cfg.speed_mps)
         self.lane_offset_m = float(car_cfg.lane_offset_m)
         self.passes = pass_schedule(car_cfg, self.deck_length_m)
-        # One straight drive per pass (sim_core.vehicle.passes), stepped all the time.
-        self.car_groups = [
-            VehicleGroup(
-                self.car_model,
-                start_x_m=np.array([p.start_x_m]),
-                speed_mps=car_cfg.speed_mps,
-                lane_offset_m=p.lane_offset_m,
-                dt_s=self.dt_s,
-                heading=p.heading,
-            )
-            for p in self.passes
-        ]
-        # Passes in one lane share its road: "road.test_car", and "road.test_car.return"
-        # for the mirrored lane of return passes.
+        # One straight drive per pass (sim_core.vehicle.passes), stepped all the time; the
+        # passes of one heading share a lane (and its road: "road.test_car", or
+        # "road.test_car.return" for the mirrored lane of return passes) and are the
+        # vehicles of one group, stepped together.
+        self.car_groups: list[VehicleGroup] = []
+        self._slot: dict[int, tuple[int, int]] = {}  # pass -> (group, vehicle in it)
         lanes = []
         for heading, stream in ((1, "road.test_car"), (-1, "road.test_car.return")):
-            groups = [g for g in self.car_groups if g.heading == heading]
-            if groups:
-                road = _road_for(scenario, stream, groups, self.duration_s)
-                lanes += [VehicleLane(g, road, car_wind) for g in groups]
-        lanes.sort(key=lambda lane: self.car_groups.index(lane.group))
+            mine = [p for p in self.passes if p.heading == heading]
+            if not mine:
+                continue
+            group = VehicleGroup(
+                self.car_model,
+                start_x_m=np.array([p.start_x_m for p in mine]),
+                speed_mps=car_cfg.speed_mps,
+                lane_offset_m=mine[0].lane_offset_m,
+                dt_s=self.dt_s,
+                heading=heading,
+            )
+            for k, p in enumerate(mine):
+                self._slot[p.index] = (len(self.car_groups), k)
+            self.car_groups.append(group)
+            road = _road_for(scenario, stream, [group], self.duration_s)
+            lanes.append(VehicleLane(group, road, car_wind))
         traffic_cfg: TrafficConfig = scenario.traffic
         self.n_traffic_vehicles = 0
         if traffic_cfg.enabled:
@@ -390,28 +393,31 @@ class CrossingSimulation:
 
     @property
     def car(self) -> VehicleGroup:
-        """The test car of the current pass."""
-        return self.car_groups[self.current_pass.index]
+        """The vehicle group that holds the current pass's test car."""
+        return self.car_groups[self._slot[self.current_pass.index][0]]
 
     def contact_displacement_m(self) -> tuple[float, float]:
         """Deck displacement under the current pass's first wheel, vertical and lateral
         (body y; 0 if none), m."""
         contact = self.solver.contact_displacement()
-        offset = self.current_pass.index * self.car_model.n_elements
+        group, vehicle = self._slot[self.current_pass.index]
+        n_e = self.car_model.n_elements
+        offset = sum(g.n_vehicles for g in self.car_groups[:group]) * n_e + vehicle * n_e
         lateral = contact[offset + self._first_lateral] if self._first_lateral >= 0 else 0.0
         return float(contact[offset + self._first_vertical]), float(lateral)
 
     def _sample(self) -> VehicleSample:
         current = self.current_pass
-        car = self.car_groups[current.index]
+        group, vehicle = self._slot[current.index]
+        car = self.car_groups[group]
         state = car.state
-        q, v, a = state.q[0], state.v[0], state.a[0]
+        q, v, a = state.q[vehicle], state.v[vehicle], state.a[vehicle]
         acc = self.car_model.point_motion(a[None, :], self.imu.mount_m)
         roll, pitch = self.car_model.tilt(q[None, :])
         roll_rate, pitch_rate = self.car_model.tilt(v[None, :])
         imu = self.imu.measure(acc, roll, pitch, roll_rate, pitch_rate)
         t = self.t_s
-        x = float(car.positions_m(t)[0])
+        x = float(car.positions_m(t)[vehicle])
         sway = float(q[self._sway]) if self._sway >= 0 else 0.0
         sway_rate = float(v[self._sway]) if self._sway >= 0 else 0.0
         h = car.heading
