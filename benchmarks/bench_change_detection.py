@@ -32,13 +32,13 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_estimator_quality import feed, scenario_for  # noqa: E402
+from bench_estimator_quality import scenario_for  # noqa: E402
 
 from sim_core.bridges import build_bridge  # noqa: E402
 from sim_core.identify.confidence import FrequencyEstimate, detect_change  # noqa: E402
-from sim_core.identify.tracker import EstimatorConfig, OnlineEstimator  # noqa: E402
+from sim_core.identify.tracker import EstimatorConfig  # noqa: E402
 from sim_core.scenario import Scenario  # noqa: E402
-from sim_core.vbi.simulate import run_crossing  # noqa: E402
+from sim_core.vbi.simulate import estimate_crossing, run_crossing  # noqa: E402
 
 #: A pass's peak counts as its L1 estimate within this fraction of the reference.
 MATCH_FRACTION = 0.1
@@ -59,7 +59,7 @@ def campaign(args: tuple[int, tuple[int, ...], int]) -> list[list[float]]:
     scenario = damaged(scenario_for(seed, 72.0, None, passes, 20.0), lost)
     result = run_crossing(scenario)
     config = EstimatorConfig(bridge_end_m=result.deck_length_m, combine_passes=False, peak_count=3)
-    finals = [e for e in feed(OnlineEstimator.for_scenario(config, scenario), result) if e.final]
+    finals = [e for e in estimate_crossing(result, scenario, config) if e.final]
     return [[p.frequency_hz for p in e.peaks] for e in finals]
 
 

@@ -5,7 +5,8 @@ For each speed, wind speed and seed, one KPH run with ``--passes`` crossings of 
 simulated offline (``run_crossing``), and its streams are fed, as the ROS graph feeds the
 estimator node (IMU at 200 Hz with its gyro, odometry at 50 Hz), to:
 
-* ``estimator``: this project's estimator with its defaults, ``OnlineEstimator`` method
+* ``estimator``: this project's estimator with its defaults (``estimate_crossing``, which
+  feeds the record as the graph does), ``OnlineEstimator`` method
   ``welch`` (12 s windows averaged over the crossing and the passes before it, the car's
   own sway and roll removed through its model, ``sim_core.identify``);
 * ``paper``: the paper's method, one Hann-windowed FFT of one crossing's raw lateral IMU
@@ -49,13 +50,13 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from sim_core.identify.tracker import Estimate, EstimatorConfig, OnlineEstimator  # noqa: E402
+from sim_core.identify.tracker import Estimate, EstimatorConfig  # noqa: E402
 from sim_core.identify.vehicle_removal import (  # noqa: E402
     LateralContactModel,
     recover_lateral_contact,
 )
 from sim_core.scenario import Scenario, preset  # noqa: E402
-from sim_core.vbi.simulate import CrossingResult, run_crossing  # noqa: E402
+from sim_core.vbi.simulate import estimate_crossing, run_crossing  # noqa: E402
 from sim_core.vehicle.model import VehicleModel  # noqa: E402
 
 BAND_HZ = (0.3, 2.0)
@@ -89,19 +90,6 @@ def scenario_for(
     )
     wind = base.wind if wind_mps is None else base.wind.replace(mean_speed_mps=wind_mps)
     return base.replace(seed=seed, test_car=car, wind=wind)
-
-
-def feed(estimator: OnlineEstimator, result: CrossingResult) -> list[Estimate]:
-    """The record as the graph delivers it: IMU every sample, odometry every 4th (50 Hz)."""
-    t_ns = np.round(result.t_s * 1e9).astype(np.int64)
-    out: list[Estimate] = []
-    for i in range(t_ns.size):
-        out += estimator.add_imu(
-            int(t_ns[i]), result.imu_specific_force_mps2[i], result.imu_angular_velocity_rps[i]
-        )
-        if i % 4 == 0:
-            out += estimator.add_odometry(int(t_ns[i]), float(result.x_m[i]))
-    return out
 
 
 def _finals(estimates: list[Estimate], passes: int) -> tuple[list[float], list[float]]:
@@ -181,11 +169,9 @@ def one_run(args: tuple[int, float, float | None, int, float, bool]) -> Run:
     deck = result.deck_length_m
     estimates: dict[str, tuple[list[float], list[float]]] = {}
     config = EstimatorConfig(bridge_end_m=deck)
-    estimates["estimator"] = _finals(
-        feed(OnlineEstimator.for_scenario(config, scenario), result), passes
-    )
-    paper = OnlineEstimator(config.replace(method="window"))
-    estimates["paper"] = _finals(feed(paper, result), passes)
+    estimates["estimator"] = _finals(estimate_crossing(result, scenario, config), passes)
+    paper = config.replace(method="window")
+    estimates["paper"] = _finals(estimate_crossing(result, scenario, paper), passes)
     if with_ssi:
         imu = scenario.imu
         car = LateralContactModel.from_vehicle(

@@ -586,3 +586,37 @@ def spectral_summary(
             "model_hz": [float(f) for f in candidates if band[0] <= f <= band[1]],
         }
     return out
+
+
+def estimate_crossing(
+    result: CrossingResult,
+    scenario: Any,
+    config: Any | None = None,
+    *,
+    odometry_every: int = 4,
+) -> list[Any]:
+    """The online estimator over a simulated record, fed as the ROS graph feeds the node.
+
+    IMU samples (specific force and gyro) go in at every sample and the station at every
+    ``odometry_every``-th (the simulator node's default, 50 Hz); returns every
+    :class:`~sim_core.identify.tracker.Estimate` (the finals have ``final`` set, one per
+    pass). ``config`` defaults to ``EstimatorConfig`` with the deck's extent, removing the
+    car when its model has a sway DOF (the sprung mass of eq. 1 has none); the car's model
+    comes from ``scenario`` (``OnlineEstimator.for_scenario``).
+    """
+    from sim_core.identify.tracker import EstimatorConfig, OnlineEstimator
+
+    if config is None:
+        sway = "y" in VehicleModel.from_config(scenario.test_car).dof_names
+        config = EstimatorConfig(bridge_end_m=result.deck_length_m, remove_vehicle=sway)
+    cfg = config
+    estimator = OnlineEstimator.for_scenario(cfg, scenario)
+    t_ns = np.round(result.t_s * 1e9).astype(np.int64)
+    out: list[Any] = []
+    for i in range(t_ns.size):
+        out += estimator.add_imu(
+            int(t_ns[i]), result.imu_specific_force_mps2[i], result.imu_angular_velocity_rps[i]
+        )
+        if i % odometry_every == 0:
+            out += estimator.add_odometry(int(t_ns[i]), float(result.x_m[i]))
+    return out

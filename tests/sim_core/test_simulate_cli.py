@@ -38,6 +38,8 @@ def test_yang2004_writes_the_documented_npz_and_json(
     assert data["vertical"]["model_hz"][0] == pytest.approx(2.084, abs=1e-3)
     assert data["vertical"]["peaks"][0]["frequency_hz"] == pytest.approx(2.13, abs=0.05)
     assert data["lateral"]["peaks"] == []  # the sprung mass has no lateral DOF
+    # 2.5 s on the deck, under the estimator's 10 s minimum; no sway DOF to remove.
+    assert data["estimator"] == {"method": "welch", "finals": [], "final": None, "errors": []}
 
 
 def test_kph_short_run_starts_on_the_approach(
@@ -86,3 +88,18 @@ def test_plot_simulate_draws_a_png(tmp_path: Path) -> None:
     out = tmp_path / "simulate.png"
     assert main(["plot", "simulate", "--preset", "yang2004", "--out", str(out), "--quiet"]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_kph_crossing_reports_the_estimator_with_the_car_removed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The JSON's ``estimator`` is the node's estimate of the record: welch windows over the
+    crossing with the car removed, its peaks against the lateral modes."""
+    assert main(["simulate", "--preset", "kph", "--out", str(tmp_path), "--json", "--quiet"]) == 0
+    estimator = json.loads(capsys.readouterr().out)["estimator"]
+    assert estimator["method"] == "welch, car removed"
+    final = estimator["final"]
+    assert final == estimator["finals"][-1] and len(estimator["finals"]) == 1
+    assert final["passes_combined"] == 1 and final["windows_combined"] >= 3
+    assert len(estimator["errors"]) == len(final["peaks"]) >= 1
+    assert min(abs(row["error_percent"]) for row in estimator["errors"]) < 3.0

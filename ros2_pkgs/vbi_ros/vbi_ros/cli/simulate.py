@@ -17,7 +17,11 @@ test car and IMU; the iteration-based wind/VBI solver) and writes ``DIR/vehicle.
 JSON (``--json``): ``{"scenario", "seed", "duration_s", "steps", "wall_s",
 "real_time_factor", "iterations": {"mean", "max"}, "n_traffic_vehicles", "basis",
 "out", "on_bridge_s", "resolution_hz", "crossing_blur_hz", "lateral": {...},
-"vertical": {...}}``; each channel holds ``band_hz``, the identified ``peaks`` of its
+"vertical": {...}, "estimator": {"method", "finals", "final", "errors"}}``; ``estimator`` is
+what the estimator node makes of the record with its defaults (welch, the car removed,
+every pass combined: :func:`sim_core.vbi.simulate.estimate_crossing`; ``final`` is null when
+the car spent less than ``min_window_s`` on the deck); each channel holds ``band_hz``, the
+identified ``peaks`` of its
 on-bridge amplitude spectrum (``frequency_hz``, ``amplitude``, the nearest ``model_hz`` of
 the matching kind and the ``relative_error``) and the model's frequencies in the band
 (``model_hz``). A single crossing lasts ``T = L / v``: its spectrum resolves ``1 / T`` and
@@ -33,8 +37,14 @@ from typing import Any
 
 import numpy as np
 
-from sim_core.vbi.simulate import CrossingResult, run_crossing, spectral_summary
+from sim_core.vbi.simulate import (
+    CrossingResult,
+    estimate_crossing,
+    run_crossing,
+    spectral_summary,
+)
 from vbi_ros.cli.common import CliError, CommandResult, Progress
+from vbi_ros.results import errors_against_modes, estimate_dict
 
 HELP = "run a test-car crossing offline (no ROS) and identify the bridge's frequencies"
 
@@ -87,6 +97,38 @@ def summary(result: CrossingResult) -> dict[str, Any]:
     return spectral_summary(result)
 
 
+def _removes_car(scenario: Any) -> bool:
+    """The default estimator removes the car when its model has a sway DOF."""
+    from sim_core.vehicle.model import VehicleModel
+
+    return "y" in VehicleModel.from_config(scenario.test_car).dof_names
+
+
+def estimator_summary(result: CrossingResult, scenario: Any) -> dict[str, Any]:
+    """What the estimator node would report on this record (its default settings): every
+    pass's final estimate, the last one, and its errors against the modes of its channel."""
+    estimates = estimate_crossing(result, scenario)
+    removed = _removes_car(scenario)
+    finals = [e for e in estimates if e.final]
+    last = finals[-1] if finals else None
+    modes = [
+        {"index": i, "frequency_hz": float(f), "kind": k}
+        for i, (f, k) in enumerate(
+            zip(result.modal_frequencies_hz, result.modal_kinds, strict=True)
+        )
+    ]
+    return {
+        "method": "welch" + (", car removed" if removed else ""),
+        "finals": [estimate_dict(e) for e in finals],
+        "final": estimate_dict(last) if last is not None else None,
+        "errors": (
+            errors_against_modes([p.frequency_hz for p in last.peaks], modes, "lateral")
+            if last is not None
+            else []
+        ),
+    }
+
+
 def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandResult:
     """Simulate, write ``vehicle.npz``, report the spectral peaks against the modes."""
     out = _output_dir(args.out)
@@ -115,6 +157,7 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         "out": str(out / "vehicle.npz"),
     }
     data.update(summary(result))
+    data["estimator"] = estimator_summary(result, scenario)
     lines = [
         f"{scenario.name}: {data['steps']} steps ({simulated:g} s simulated) in "
         f"{result.wall_s:.1f} s, {data['iterations']['mean']:.2f} vehicle solves per step "
@@ -138,4 +181,14 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
             lines.append(f"  {channel} peaks in {low:g}-{high:g} Hz: {peaks or 'none'}")
     else:
         lines.append("  the test car did not cross the deck in this run: no spectra")
+    final = data["estimator"]["final"]
+    if final is not None:
+        found = ", ".join(
+            f"{p['frequency_hz']:.4f} Hz{' (confirmed)' if p['confirmed'] else ''}"
+            for p in final["peaks"]
+        )
+        lines.append(
+            f"  estimator ({data['estimator']['method']}, {final['windows_combined']} windows "
+            f"from {final['passes_combined']} pass(es)): {found or 'no peak'}"
+        )
     return CommandResult(data=data, text="\n".join(lines))
