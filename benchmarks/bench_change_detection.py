@@ -36,6 +36,7 @@ from bench_estimator_quality import scenario_for  # noqa: E402
 
 from sim_core.bridges import build_bridge  # noqa: E402
 from sim_core.identify.confidence import FrequencyEstimate, detect_change  # noqa: E402
+from sim_core.identify.errors import IdentifyError  # noqa: E402
 from sim_core.identify.tracker import EstimatorConfig  # noqa: E402
 from sim_core.scenario import Scenario  # noqa: E402
 from sim_core.vbi.simulate import estimate_crossing, run_crossing  # noqa: E402
@@ -114,11 +115,19 @@ def main(argv: Sequence[str] | None = None) -> None:
     print(f"  intact per-pass L1: {', '.join(f'{f:.4f}' for f in before)} Hz (nan: not seen)")
     for (name, lost), per_pass in zip(DAMAGES.items(), campaigns[1:], strict=True):
         after = nearest(per_pass, reference)
-        change = detect_change(
-            FrequencyEstimate.from_samples(before), FrequencyEstimate.from_samples(after)
-        )
         model = lateral_modes(lost)
         true_shift = 100.0 * (model[0] - intact_modes[0]) / intact_modes[0]
+        try:
+            change = detect_change(
+                FrequencyEstimate.from_samples(before), FrequencyEstimate.from_samples(after)
+            )
+        except IdentifyError as exc:
+            print(
+                f"  {name}: per-pass L1 {', '.join(f'{f:.4f}' for f in after)} Hz -> no "
+                f"comparison ({exc}: no pass saw the mode); the model's L1 moved "
+                f"{true_shift:+.2f} %"
+            )
+            continue
         print(
             f"  {name}: per-pass L1 {', '.join(f'{f:.4f}' for f in after)} Hz -> shift "
             f"{change.shift_hz:+.4f} Hz ({change.shift_percent:+.2f} %), t = "
