@@ -82,8 +82,7 @@ class ContactTable:
         self.dense = basis is not None
         h0_all = _stacked_operators(model, self.stations_m, 0.0)
         dh_all = sp.csr_matrix(_stacked_operators(model, self.stations_m, 1.0) - h0_all)
-        self._tables: dict[tuple[int, float], int] = {}
-        self._table_list: list[NDArray[np.float64]] = []
+        self._tables: dict[tuple[int, float], int] = {}  # (component, offset) -> table row
         self._table_stack = np.zeros((0, count, self.n))
         if basis is not None:
             self.index = np.broadcast_to(np.arange(self.n), (count, self.n))
@@ -117,9 +116,9 @@ class ContactTable:
         for u, (c, y) in enumerate(unique.T.tolist()):
             key = (int(c), float(y))
             if key not in self._tables:
-                self._tables[key] = len(self._table_list)
-                self._table_list.append(self.h0[:, key[0]] + key[1] * self.dh[:, key[0]])
-                self._table_stack = np.stack(self._table_list)
+                self._tables[key] = len(self._table_stack)
+                table = self.h0[:, key[0]] + key[1] * self.dh[:, key[0]]
+                self._table_stack = np.concatenate([self._table_stack, table[None]])
             ids[u] = self._tables[key]
         which = ids[inverse.reshape(-1)]
         return self._table_stack, which
@@ -223,15 +222,20 @@ class DeckLoadOperator:
         slope = sp.diags(np.repeat(1.0 / (ahead - behind), 3)) @ (
             _stacked_operators(model, ahead, 0.0) - _stacked_operators(model, behind, 0.0)
         )
-        # Per node: rows ux uy uz (from H0), rx = d(uz)/dy, ry = -d(uz)/dx, rz = -d(ux)/dy.
-        pick = 3 * np.arange(count)
-        order = np.empty(6 * count, dtype=np.intp)
-        stacked = sp.vstack([h0, d[pick + 2], -slope[pick + 2], -d[pick]]).tocsr()
-        for k in range(3):
-            order[k::6] = pick + k
-        order[3::6] = 3 * count + np.arange(count)
-        order[4::6] = 4 * count + np.arange(count)
-        order[5::6] = 5 * count + np.arange(count)
+        # Per node: rows ux uy uz (from H0), rx = d(uz)/dy, ry = -d(uz)/dx, rz = -d(ux)/dy;
+        # stacked block by block, then interleaved node by node.
+        node = np.arange(count)
+        stacked = sp.vstack([h0, d[3 * node + 2], -slope[3 * node + 2], -d[3 * node]]).tocsr()
+        order = np.column_stack(
+            [
+                3 * node,
+                3 * node + 1,
+                3 * node + 2,
+                3 * count + node,
+                4 * count + node,
+                5 * count + node,
+            ]
+        ).ravel()
         matrix = stacked[order].tocsr()  # (6 n_nodes, n_dof), rows ux uy uz rx ry rz
         if basis is not None:
             self._w: Any = np.asarray(matrix @ basis)

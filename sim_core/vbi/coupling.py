@@ -137,12 +137,11 @@ class CoupledSolver:
         self.step_index = 0
         self.last_index = last_index
         self.block_steps = int(block_steps)
-        self._sizes = [lane.group.n_contacts for lane in self.lanes]
         self._slices = []
         start = 0
-        for size in self._sizes:
-            self._slices.append(slice(start, start + size))
-            start += size
+        for lane in self.lanes:
+            self._slices.append(slice(start, start + lane.group.n_contacts))
+            start += lane.group.n_contacts
         self._components = (
             np.concatenate(
                 [np.tile(lane.group.model.direction, lane.group.n_vehicles) for lane in self.lanes]

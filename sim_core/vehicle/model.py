@@ -350,8 +350,16 @@ class VehicleGroup:
         Returns:
             The new state and the element forces on the body f_e (n_veh, n_e) N.
         """
+        m = self.model
         base, _ = self.step_terms(body_load)
-        return self.trial_from_terms(base, contact, contact_rate)
+        rhs = base + (contact * m.element_stiffness + contact_rate * m.element_damping) @ (
+            m.body_vectors
+        )
+        state = self._newmark_state(rhs @ self._effective_inverse.T)
+        forces = m.element_stiffness * (
+            contact - state.q @ m.body_vectors.T
+        ) + m.element_damping * (contact_rate - state.v @ m.body_vectors.T)
+        return state, forces
 
     def step_terms(
         self, body_load: NDArray[np.float64]
@@ -360,7 +368,8 @@ class VehicleGroup:
         right-hand side without the contact term, ``Q_wind + M (4/dt^2 q + 4/dt q' + q'') +
         C (2/dt q + q')`` (n_veh, n), and the road force's constant part ``-W_e`` plus the
         wind yaw couple (n_veh, n_e) (see :meth:`road_forces`), for the body load
-        (n_veh, 6) of the step's end."""
+        (n_veh, 6) of the step's end; ``(K + 2/dt C + 4/dt^2 M) q = base + A^T (k r + c r')``
+        gives the step's end."""
         m = self.model
         dt = self.dt_s
         s = self.state
@@ -371,27 +380,13 @@ class VehicleGroup:
         )
         return base, body_load[:, 5:6] * m.yaw_map - m.static_load_n
 
-    def trial_from_terms(
-        self,
-        base: NDArray[np.float64],
-        contact: NDArray[np.float64],
-        contact_rate: NDArray[np.float64],
-    ) -> tuple[GroupState, NDArray[np.float64]]:
-        """:meth:`trial` with the step's constant right-hand side ``base`` from
-        :meth:`step_terms`: ``(K + 2/dt C + 4/dt^2 M) q = base + A^T (k r + c r')``."""
-        m = self.model
+    def _newmark_state(self, q: NDArray[np.float64]) -> GroupState:
+        """The state at the step's end for the end displacement q (average acceleration)."""
         dt = self.dt_s
         s = self.state
-        rhs = base + (contact * m.element_stiffness + contact_rate * m.element_damping) @ (
-            m.body_vectors
-        )
-        q = rhs @ self._effective_inverse.T
         v = 2.0 / dt * (q - s.q) - s.v
         a = 4.0 / dt**2 * (q - s.q) - 4.0 / dt * s.v - s.a
-        forces = m.element_stiffness * (contact - q @ m.body_vectors.T) + m.element_damping * (
-            contact_rate - v @ m.body_vectors.T
-        )
-        return GroupState(q, v, a), forces
+        return GroupState(q, v, a)
 
     def response_terms(
         self, body_load: NDArray[np.float64]
@@ -419,12 +414,7 @@ class VehicleGroup:
 
     def commit_response(self, q0: NDArray[np.float64], z: NDArray[np.float64]) -> GroupState:
         """The state at the step's end for ``z = k r + c r'`` (see :meth:`response_terms`)."""
-        dt = self.dt_s
-        s = self.state
-        q = q0 + z @ self._contact_to_q
-        v = 2.0 / dt * (q - s.q) - s.v
-        a = 4.0 / dt**2 * (q - s.q) - 4.0 / dt * s.v - s.a
-        return GroupState(q, v, a)
+        return self._newmark_state(q0 + z @ self._contact_to_q)
 
     def road_forces(
         self, element_forces: NDArray[np.float64], body_load: NDArray[np.float64]
