@@ -57,7 +57,6 @@ from sim_core.identify.vehicle_removal import (  # noqa: E402
 )
 from sim_core.scenario import Scenario, preset  # noqa: E402
 from sim_core.vbi.simulate import estimate_crossing, run_crossing  # noqa: E402
-from sim_core.vehicle.model import VehicleModel  # noqa: E402
 
 BAND_HZ = (0.3, 2.0)
 HIT_FRACTION = 0.03
@@ -173,11 +172,7 @@ def one_run(args: tuple[int, float, float | None, int, float, bool]) -> Run:
     paper = config.replace(method="window")
     estimates["paper"] = _finals(estimate_crossing(result, scenario, paper), passes)
     if with_ssi:
-        imu = scenario.imu
-        car = LateralContactModel.from_vehicle(
-            VehicleModel.from_config(scenario.test_car),
-            (imu.mount_x_m, imu.mount_y_m, imu.mount_z_m),
-        )
+        car = LateralContactModel.from_scenario(scenario)
         rate = 1.0 / float(np.median(np.diff(result.t_s)))
         poles = []
         for p in range(passes):

@@ -218,15 +218,7 @@ class OnlineEstimator:
     def for_scenario(cls, config: EstimatorConfig, scenario: Any) -> OnlineEstimator:
         """An estimator that knows ``scenario``'s test car and IMU mount (for
         ``remove_vehicle``; the model is taken only when the config uses it)."""
-        vehicle = None
-        if config.removes_vehicle:
-            from sim_core.vehicle.model import VehicleModel
-
-            imu = scenario.imu
-            vehicle = LateralContactModel.from_vehicle(
-                VehicleModel.from_config(scenario.test_car),
-                (imu.mount_x_m, imu.mount_y_m, imu.mount_z_m),
-            )
+        vehicle = LateralContactModel.from_scenario(scenario) if config.removes_vehicle else None
         return cls(config, vehicle)
 
     def reset(self) -> None:

@@ -175,6 +175,15 @@ class LateralContactModel:
             mount_vector=pick(point),
         )
 
+    @classmethod
+    def from_scenario(cls, scenario: Any) -> LateralContactModel:
+        """:meth:`from_vehicle` for a scenario's test car and IMU mount."""
+        imu = scenario.imu
+        return cls.from_vehicle(
+            VehicleModel.from_config(scenario.test_car),
+            (imu.mount_x_m, imu.mount_y_m, imu.mount_z_m),
+        )
+
     def impedance(self, frequency_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
         """``D(w) = sum_e (k_e + i w c_e)``, N/m."""
         w = 2.0 * np.pi * np.asarray(frequency_hz, dtype=np.float64)
@@ -302,7 +311,6 @@ def recover_from_crossing(
         np.asarray(result.imu_specific_force_mps2)[:, 1],
         np.asarray(result.imu_angular_velocity_rps),
         rate,
-        VehicleModel.from_config(scenario.test_car),
-        mount_m=(scenario.imu.mount_x_m, scenario.imu.mount_y_m, scenario.imu.mount_z_m),
+        LateralContactModel.from_scenario(scenario),
         config=config,
     )

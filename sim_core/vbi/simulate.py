@@ -280,14 +280,14 @@ class CrossingSimulation:
         self.bridge = BridgeSubsystem(model, solver_cfg)
         self.car_model = VehicleModel.from_config(car_cfg)
         self.speed_mps = float(car_cfg.speed_mps)
-        self.lane_offset_m = float(car_cfg.lane_offset_m)
         self.passes = pass_schedule(car_cfg, self.deck_length_m)
         # One straight drive per pass (sim_core.vehicle.passes), stepped all the time; the
         # passes of one heading share a lane (and its road: "road.test_car", or
         # "road.test_car.return" for the mirrored lane of return passes) and are the
         # vehicles of one group, stepped together.
         self.car_groups: list[VehicleGroup] = []
-        self._slot: dict[int, tuple[int, int]] = {}  # pass -> (group, vehicle in it)
+        # pass -> (group, vehicle in it, its first contact in the solver's contact vector)
+        self._slot: dict[int, tuple[int, int, int]] = {}
         lanes = []
         for heading, stream in ((1, "road.test_car"), (-1, "road.test_car.return")):
             mine = [p for p in self.passes if p.heading == heading]
@@ -301,8 +301,10 @@ class CrossingSimulation:
                 dt_s=self.dt_s,
                 heading=heading,
             )
+            first = sum(g.n_contacts for g in self.car_groups)
+            n_e = self.car_model.n_elements
             for k, p in enumerate(mine):
-                self._slot[p.index] = (len(self.car_groups), k)
+                self._slot[p.index] = (len(self.car_groups), k, first + k * n_e)
             self.car_groups.append(group)
             road = _road_for(scenario, stream, [group], self.duration_s)
             lanes.append(VehicleLane(group, road, car_wind))
@@ -391,24 +393,17 @@ class CrossingSimulation:
         """The pass recorded at the current time (``sim_core.vehicle.passes``)."""
         return pass_at(self.passes, self.t_s)
 
-    @property
-    def car(self) -> VehicleGroup:
-        """The vehicle group that holds the current pass's test car."""
-        return self.car_groups[self._slot[self.current_pass.index][0]]
-
     def contact_displacement_m(self) -> tuple[float, float]:
         """Deck displacement under the current pass's first wheel, vertical and lateral
         (body y; 0 if none), m."""
         contact = self.solver.contact_displacement()
-        group, vehicle = self._slot[self.current_pass.index]
-        n_e = self.car_model.n_elements
-        offset = sum(g.n_vehicles for g in self.car_groups[:group]) * n_e + vehicle * n_e
+        offset = self._slot[self.current_pass.index][2]
         lateral = contact[offset + self._first_lateral] if self._first_lateral >= 0 else 0.0
         return float(contact[offset + self._first_vertical]), float(lateral)
 
     def _sample(self) -> VehicleSample:
         current = self.current_pass
-        group, vehicle = self._slot[current.index]
+        group, vehicle, _ = self._slot[current.index]
         car = self.car_groups[group]
         state = car.state
         q, v, a = state.q[vehicle], state.v[vehicle], state.a[vehicle]
@@ -588,6 +583,15 @@ def spectral_summary(
     return out
 
 
+def default_estimator_config(result: CrossingResult, scenario: Any) -> Any:
+    """The estimator node's defaults for this record: the deck's extent, and the car
+    removed when its model has a sway DOF (the sprung mass of eq. 1 has none)."""
+    from sim_core.identify.tracker import EstimatorConfig
+
+    sway = "y" in VehicleModel.from_config(scenario.test_car).dof_names
+    return EstimatorConfig(bridge_end_m=result.deck_length_m, remove_vehicle=sway)
+
+
 def estimate_crossing(
     result: CrossingResult,
     scenario: Any,
@@ -600,16 +604,12 @@ def estimate_crossing(
     IMU samples (specific force and gyro) go in at every sample and the station at every
     ``odometry_every``-th (the simulator node's default, 50 Hz); returns every
     :class:`~sim_core.identify.tracker.Estimate` (the finals have ``final`` set, one per
-    pass). ``config`` defaults to ``EstimatorConfig`` with the deck's extent, removing the
-    car when its model has a sway DOF (the sprung mass of eq. 1 has none); the car's model
-    comes from ``scenario`` (``OnlineEstimator.for_scenario``).
+    pass). ``config`` defaults to :func:`default_estimator_config`; the car's model comes
+    from ``scenario`` (``OnlineEstimator.for_scenario``).
     """
-    from sim_core.identify.tracker import EstimatorConfig, OnlineEstimator
+    from sim_core.identify.tracker import OnlineEstimator
 
-    if config is None:
-        sway = "y" in VehicleModel.from_config(scenario.test_car).dof_names
-        config = EstimatorConfig(bridge_end_m=result.deck_length_m, remove_vehicle=sway)
-    cfg = config
+    cfg = default_estimator_config(result, scenario) if config is None else config
     estimator = OnlineEstimator.for_scenario(cfg, scenario)
     t_ns = np.round(result.t_s * 1e9).astype(np.int64)
     out: list[Any] = []

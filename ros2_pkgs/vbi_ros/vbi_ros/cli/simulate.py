@@ -39,6 +39,7 @@ import numpy as np
 
 from sim_core.vbi.simulate import (
     CrossingResult,
+    default_estimator_config,
     estimate_crossing,
     run_crossing,
     spectral_summary,
@@ -97,18 +98,11 @@ def summary(result: CrossingResult) -> dict[str, Any]:
     return spectral_summary(result)
 
 
-def _removes_car(scenario: Any) -> bool:
-    """The default estimator removes the car when its model has a sway DOF."""
-    from sim_core.vehicle.model import VehicleModel
-
-    return "y" in VehicleModel.from_config(scenario.test_car).dof_names
-
-
 def estimator_summary(result: CrossingResult, scenario: Any) -> dict[str, Any]:
     """What the estimator node would report on this record (its default settings): every
     pass's final estimate, the last one, and its errors against the modes of its channel."""
-    estimates = estimate_crossing(result, scenario)
-    removed = _removes_car(scenario)
+    config = default_estimator_config(result, scenario)
+    estimates = estimate_crossing(result, scenario, config)
     finals = [e for e in estimates if e.final]
     last = finals[-1] if finals else None
     modes = [
@@ -118,7 +112,7 @@ def estimator_summary(result: CrossingResult, scenario: Any) -> dict[str, Any]:
         )
     ]
     return {
-        "method": "welch" + (", car removed" if removed else ""),
+        "method": config.method + (", car removed" if config.removes_vehicle else ""),
         "finals": [estimate_dict(e) for e in finals],
         "final": estimate_dict(last) if last is not None else None,
         "errors": (
