@@ -151,6 +151,7 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         "out": str(out / "vehicle.npz"),
     }
     data.update(summary(result))
+    progress.note("identifying the record with the estimator node's defaults")
     data["estimator"] = estimator_summary(result, scenario)
     lines = [
         f"{scenario.name}: {data['steps']} steps ({simulated:g} s simulated) in "
