@@ -155,10 +155,18 @@ class ContactTable:
             table, which_own = self._offset_tables(comp_own.ravel(), y_own.ravel())
             which = np.broadcast_to(which_own.reshape(y_own.shape), shape).ravel()
             # Off the deck the rows are zero: only the points on it are interpolated.
+            # Rows taken from the flattened (pair, station) table, combined in place.
             value = np.zeros((x.size, self.n))
             at = np.flatnonzero(on)
-            w, jj, ss = which[at], j[at], s[at]
-            value[at] = table[w, jj] * (1.0 - ss) + table[w, jj + 1] * ss
+            flat = table.reshape(-1, self.n)
+            row = which[at] * table.shape[1] + j[at]
+            ss = s[at]
+            left = np.take(flat, row, axis=0)
+            left *= 1.0 - ss
+            right = np.take(flat, row + 1, axis=0)
+            right *= ss
+            left += right
+            value[at] = left
             index = np.broadcast_to(self.index[0], value.shape)
             return index.reshape(*shape, self.n), value.reshape(*shape, self.n), on.reshape(shape)
         weight_on = on[:, None].astype(np.float64)
@@ -308,6 +316,7 @@ class BridgeSubsystem:
         self.state = BridgeState(zeros.copy(), zeros.copy(), zeros.copy(), zeros.copy())
         self._factor()
         self._base: NDArray[np.float64] = np.zeros(self.n)
+        self._start: NDArray[np.float64] = np.zeros(self.n)
 
     def _factor(self) -> None:
         dt = self.dt_s
@@ -356,19 +365,22 @@ class BridgeSubsystem:
         dt = self.dt_s
         rhs = load - s.restoring + self._mass @ (4.0 / dt * s.v + s.a) + self._damping @ s.v
         self._base = self._solve(rhs)
+        self._start = s.u + self._base  # trial's fixed part
 
     def predict(self) -> NDArray[np.float64]:
         """Constant-acceleration predictor of u at the end of the step."""
         s = self.state
         return s.u + self.dt_s * s.v + 0.25 * self.dt_s**2 * s.a
 
-    def velocity_of(self, u_new: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Newmark velocity at the end of the step for the end displacement u_new."""
-        return 2.0 / self.dt_s * (u_new - self.state.u) - self.state.v
+    def velocity_affine(self) -> tuple[float, NDArray[np.float64]]:
+        """Newmark's end-of-step velocity ``2/dt (u_new - u) - u'`` as ``v = a u_new + b``:
+        ``a = 2/dt`` and ``b = -(2/dt u + u')`` (n,) of the current state."""
+        scale = 2.0 / self.dt_s
+        return scale, -(scale * self.state.u + self.state.v)
 
     def trial(self, contact_load: NDArray[np.float64]) -> NDArray[np.float64]:
         """End-of-step u for the step's fixed load plus a contact load (n,)."""
-        return self.state.u + self._base + self._solve(contact_load)
+        return self._start + self._solve(contact_load)
 
     def commit(self, u_new: NDArray[np.float64]) -> None:
         """Accept u_new as the end of the step."""

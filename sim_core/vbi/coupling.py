@@ -34,6 +34,7 @@ effective matrix refactored (the incremental restoring force keeps equilibrium).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -46,6 +47,9 @@ from sim_core.vbi.config import SolverConfig
 from sim_core.vbi.errors import CouplingError, VbiError
 from sim_core.vbi.loads import DeckLoad, NoDeckLoad, VehicleLoad
 from sim_core.vehicle.model import DIRECTION_Z, VehicleGroup
+
+# Contacts up to which the vehicles' force feedback is one block-diagonal product.
+_DENSE_FEEDBACK_CONTACTS = 256
 
 
 @dataclass(frozen=True)
@@ -72,7 +76,8 @@ class _StepInputs:
 
     ``index``/``value``/``on_deck``: contact rows (B, P, k), (B, P); per lane: road
     elevation and rate under each contact (B, n_veh, n_e) and the body wind loads (B, n_veh,
-    6); deck gusts u, w (B, n_nodes) or None when the deck load has no batch form.
+    6); deck gusts u, w (B, n_nodes) or None when the deck load has no batch form; the
+    road's part of z = k r + c r', ``k elevation + c rate`` (B, P), flat over the lanes.
     """
 
     first: int
@@ -84,6 +89,7 @@ class _StepInputs:
     loads: list[NDArray[np.float64]]
     deck_u: NDArray[np.float64] | None
     deck_w: NDArray[np.float64] | None
+    road_z: NDArray[np.float64]
 
     @property
     def last(self) -> int:
@@ -156,6 +162,18 @@ class CoupledSolver:
             [np.tile(g.element_sign, g.n_vehicles) for g in groups]
         )  # map component per body component along each contact's element
         self._mirrored = bool(np.any(self._sign != 1.0))
+        # Up to _DENSE_FEEDBACK_CONTACTS contacts, the vehicles' S as one block-diagonal
+        # matrix: one product per iteration instead of one per lane (the zeros add nothing).
+        self._dense_feedback: NDArray[np.float64] | None = None
+        if 0 < self._components.size <= _DENSE_FEEDBACK_CONTACTS:
+            dense = np.zeros((self._components.size, self._components.size))
+            for lane, part in zip(self.lanes, self._slices, strict=True):
+                group = lane.group
+                width = group.force_feedback.shape[0]
+                for v in range(group.n_vehicles):
+                    at = part.start + v * width
+                    dense[at : at + width, at : at + width] = group.force_feedback
+            self._dense_feedback = dense
         self._inputs: _StepInputs | None = None
         self._batch_deck = hasattr(self.deck_load, "gusts") and hasattr(
             self.deck_load, "forces_from_gusts"
@@ -193,7 +211,10 @@ class CoupledSolver:
         deck_u = deck_w = None
         if self._batch_deck:
             deck_u, deck_w = self.deck_load.gusts(times)  # type: ignore[attr-defined]
-        return _StepInputs(first, index, value, on, elevation, rate, loads, deck_u, deck_w)
+        road_z = self._k * _flat_rows(elevation, times.size) + self._c * _flat_rows(
+            rate, times.size
+        )
+        return _StepInputs(first, index, value, on, elevation, rate, loads, deck_u, deck_w, road_z)
 
     def _inputs_at(self, i: int) -> tuple[_StepInputs, int]:
         """The block holding time index i (tabulating a new one if needed), and the row."""
@@ -246,7 +267,10 @@ class CoupledSolver:
 
     def _feedback(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
         """``z -> z S`` vehicle by vehicle (S of :meth:`VehicleGroup.response_terms`), flat:
-        one (n_veh, n_e) @ (n_e, n_e) product per lane, not a (P, P) block-diagonal one."""
+        one (P, P) block-diagonal product when the contacts are few (``_dense_feedback``),
+        else one (n_veh, n_e) @ (n_e, n_e) product per lane."""
+        if self._dense_feedback is not None:
+            return z @ self._dense_feedback  # type: ignore[no-any-return]
         if not self.lanes:
             return np.zeros(0)
         return np.concatenate(
@@ -316,36 +340,43 @@ class CoupledSolver:
             self._deck_wind_at(self.step_index, self.bridge.state.u, self.bridge.state.v)
         )
         rows = self.rows_at(k1)
-        elevation, rate = self._road_at(k1)
-        loads = self._loads_at(k1)
+        block, r = self._inputs_at(k1)
+        road_z = block.road_z[r]
+        loads = [load[r] for load in block.loads]
         # The vehicles' response is affine in z = k r + c r' (VehicleGroup.response_terms):
         # the road forces are g0 - z + S z, with S block diagonal over the vehicles.
         terms = [
             lane.group.response_terms(load) for lane, load in zip(self.lanes, loads, strict=True)
         ]
-        road_z = self._k * _flat(elevation) + self._c * _flat(rate)
         g0 = _flat([constant - f0 for _, f0, constant in terms])
         u = self.bridge.predict()
         on_deck = np.flatnonzero(rows.on_deck)
         any_on_deck = on_deck.size > 0
+        # z = k r + c r' is affine in the bridge's trial u: with Newmark's v = a u + b
+        # (BridgeSubsystem.velocity_affine), r = G u + road and r' = G v + (G - G_prev) u /
+        # dt + road rate give z = (k + c (a + 1/dt)) G u - c/dt G_prev u + z_c.
+        scale, offset = self.bridge.velocity_affine()
+        z_gain = self._k + self._c * (scale + 1.0 / dt)
+        z_prev_gain = self._c / dt
+        z_const = road_z + self._c * rows.gather(offset)
         forces_prev: NDArray[np.float64] | None = None
         residual = 0.0
         iterations = 0
         while True:
             iterations += 1
-            v = self.bridge.velocity_of(u)
-            deck_r = rows.gather(u)
-            deck_rate = rows.gather(v) + (deck_r - previous_rows.gather(u)) / dt
-            z = self._k * deck_r + self._c * deck_rate + road_z
-            forces = g0 - z + self._feedback(z)
+            z = z_gain * rows.gather(u)
+            z -= z_prev_gain * previous_rows.gather(u)
+            z += z_const
+            forces = g0 - z
+            forces += self._feedback(z)
             if not any_on_deck:
                 # No wheel on the deck: the vehicles do not depend on the bridge.
                 u = self.bridge.trial(np.zeros(self.bridge.n))
                 break
             if forces_prev is not None:
                 on = forces[on_deck]
-                change = on - forces_prev[on_deck]
-                residual = float(np.sqrt(change @ change) / np.sqrt(on @ on))
+                change = on - forces_prev
+                residual = math.sqrt(float(change @ change)) / math.sqrt(float(on @ on))
                 if residual < cfg.coupling_tolerance:
                     break
             if iterations >= cfg.max_iterations:
@@ -356,7 +387,7 @@ class CoupledSolver:
                     f"{cfg.max_iterations})"
                 )
             u = self.bridge.trial(rows.scatter(forces))
-            forces_prev = forces
+            forces_prev = forces[on_deck]
         states = [
             lane.group.commit_response(q0, z[part].reshape(lane.group.n_vehicles, -1))
             for lane, part, (q0, _, _) in zip(self.lanes, self._slices, terms, strict=True)
@@ -393,6 +424,13 @@ class CoupledSolver:
 def _flat(parts: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
     """The arrays raveled and joined in lane order (empty for no lanes)."""
     return np.concatenate([np.ravel(p) for p in parts]) if parts else np.zeros(0)
+
+
+def _flat_rows(parts: Sequence[NDArray[np.float64]], count: int) -> NDArray[np.float64]:
+    """Arrays (B, ...) joined per row in lane order, (B, total) (empty for no lanes)."""
+    if not parts:
+        return np.zeros((count, 0))
+    return np.concatenate([p.reshape(count, -1) for p in parts], axis=1)
 
 
 def _vehicle_loads_many(

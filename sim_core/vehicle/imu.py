@@ -24,6 +24,9 @@ from numpy.typing import NDArray
 from sim_core.vehicle.config import G_MPS2, ImuConfig
 from sim_core.vehicle.errors import VehicleError
 
+# Standard normals drawn ahead at a time for the white noise.
+_NOISE_BLOCK = 1024
+
 
 @dataclass(frozen=True)
 class ImuSamples:
@@ -48,7 +51,9 @@ class ImuModel:
     Args:
         config: rate, mount point and noise grade.
         rng: seeded generator; the biases are drawn at construction, the white noise at
-            each :meth:`measure` call, in call order.
+            each :meth:`measure` call, in call order (the standard normals are drawn
+            ahead, ``_NOISE_BLOCK`` at a time, and used in the same order: the readings
+            are those of drawing them call by call).
     """
 
     def __init__(self, config: ImuConfig, rng: np.random.Generator) -> None:
@@ -59,6 +64,19 @@ class ImuModel:
         bandwidth = 0.5 * config.rate_hz
         self.accel_sigma_mps2 = config.accel_noise_density * np.sqrt(bandwidth)
         self.gyro_sigma_rps = config.gyro_noise_density * np.sqrt(bandwidth)
+        self._normals = np.zeros(0)
+        self._next_normal = 0
+
+    def _standard_normals(self, count: int) -> NDArray[np.float64]:
+        """The next ``count`` standard normals of the generator's stream (drawn ahead)."""
+        if self._next_normal + count > self._normals.size:
+            rest = self._normals[self._next_normal :]
+            fresh = self._rng.standard_normal(max(_NOISE_BLOCK, count - rest.size))
+            self._normals = np.concatenate([rest, fresh])
+            self._next_normal = 0
+        out = self._normals[self._next_normal : self._next_normal + count]
+        self._next_normal += count
+        return out
 
     @property
     def mount_m(self) -> tuple[float, float, float]:
@@ -92,8 +110,12 @@ class ImuModel:
         rate = np.zeros((k, 3))
         rate[:, 0] = roll_rate_rps
         rate[:, 1] = pitch_rate_rps
+        # As rng.normal(0, sigma, (k, 3)) for the force, then for the rate: 0 + sigma z.
+        normals = self._standard_normals(6 * k)
         noisy_force = (
-            force + self.accel_bias_mps2 + self._rng.normal(0.0, self.accel_sigma_mps2, (k, 3))
+            force + self.accel_bias_mps2 + self.accel_sigma_mps2 * normals[: 3 * k].reshape(k, 3)
         )
-        noisy_rate = rate + self.gyro_bias_rps + self._rng.normal(0.0, self.gyro_sigma_rps, (k, 3))
+        noisy_rate = (
+            rate + self.gyro_bias_rps + self.gyro_sigma_rps * normals[3 * k :].reshape(k, 3)
+        )
         return ImuSamples(noisy_force, noisy_rate, force, rate)

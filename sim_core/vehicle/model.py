@@ -298,6 +298,25 @@ class VehicleGroup:
         self._damping_map = a.T * model.element_damping  # A^T diag(c) (n, n_e)
         self._q_to_force = a.T * model.element_stiffness + (2.0 / dt) * self._damping_map  # R
         self.force_feedback = self._contact_to_q @ self._q_to_force  # S = P R (n_e, n_e)
+        # q0 and f0 of response_terms as one product of [Q_wind-load, q, q', q''] (see
+        # there): base = L W^T + q Mq + q' Mv + q'' M^T, q0 = base E^-T and f0 = (2/dt q +
+        # q') A^T diag(c) - q0 R, stacked as (6 + 3n, n + n_e).
+        m_q = 4.0 / dt**2 * model.mass.T + 2.0 / dt * model.damping.T
+        m_v = 4.0 / dt * model.mass.T + model.damping.T
+        to_q = self._effective_inverse.T
+        blocks = []
+        for part, damping_share in (
+            (model.wind_map.T, None),
+            (m_q, 2.0 / dt),
+            (m_v, 1.0),
+            (model.mass.T, None),
+        ):
+            q_part = part @ to_q
+            f_part = -(q_part @ self._q_to_force)
+            if damping_share is not None:
+                f_part += damping_share * self._damping_map
+            blocks.append(np.hstack([q_part, f_part]))
+        self._response_map = np.vstack(blocks)
 
     @property
     def n_contacts(self) -> int:
@@ -406,11 +425,13 @@ class VehicleGroup:
             force on the road is ``constant - f``; :meth:`commit_response` turns the
             converged z into the new state.
         """
-        base, constant = self.step_terms(body_load)
-        q0 = base @ self._effective_inverse.T
         s = self.state
-        f0 = (2.0 / self.dt_s * s.q + s.v) @ self._damping_map - q0 @ self._q_to_force
-        return q0, f0, constant
+        n = self.model.n_dof
+        # The same sums as step_terms and the formulas above, grouped as one product
+        # (equal to round-off; a test compares them with trial()).
+        stacked = np.concatenate([body_load, s.q, s.v, s.a], axis=1) @ self._response_map
+        constant = body_load[:, 5:6] * self.model.yaw_map - self.model.static_load_n
+        return stacked[:, :n], stacked[:, n:], constant
 
     def commit_response(self, q0: NDArray[np.float64], z: NDArray[np.float64]) -> GroupState:
         """The state at the step's end for ``z = k r + c r'`` (see :meth:`response_terms`)."""

@@ -33,6 +33,9 @@ nose-up moment becomes ``-s M`` about +x.
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -64,11 +67,23 @@ def section_coefficients(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """C_D, C_L, C_M at angles of attack ``alpha_rad`` (linear in the tables, held outside)."""
     alpha_deg = np.degrees(np.asarray(alpha_rad, dtype=float))
-    table = np.asarray(deck.alpha_deg)
+    table, drag, lift, moment = _coefficient_tables(deck)
     return (
-        np.interp(alpha_deg, table, deck.drag),
-        np.interp(alpha_deg, table, deck.lift),
-        np.interp(alpha_deg, table, deck.moment),
+        np.interp(alpha_deg, table, drag),
+        np.interp(alpha_deg, table, lift),
+        np.interp(alpha_deg, table, moment),
+    )
+
+
+@functools.lru_cache(maxsize=16)
+def _coefficient_tables(
+    deck: DeckAeroConfig,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The deck's coefficient tables as arrays (angles in degrees, C_D, C_L, C_M), kept
+    per (frozen, hashable) config so that each step does not convert them again."""
+    return tuple(  # type: ignore[return-value]
+        np.asarray(values, dtype=np.float64)
+        for values in (deck.alpha_deg, deck.drag, deck.lift, deck.moment)
     )
 
 
@@ -140,17 +155,19 @@ def buffeting_nodal_forces(
     deck = config.deck
     s = config.direction_sign
     theta_nu = -s * disp[:, 3]
-    theta_rate_nu = -s * vel[:, 3]
     along = config.mean_speed_mps + u - s * vel[:, 1]
-    up = w - vel[:, 2] + deck.rotation_lever * deck.width_m * theta_rate_nu
+    up = w - vel[:, 2]
+    if deck.rotation_lever != 0.0:  # (a zero lever adds exactly nothing)
+        up = up + deck.rotation_lever * deck.width_m * (-s * vel[:, 3])
     inflow = np.arctan2(up, along)
-    alpha = np.radians(config.incidence_deg) + theta_nu + inflow
+    alpha = math.radians(config.incidence_deg) + theta_nu + inflow
     c_d, c_l, c_m = section_coefficients(alpha, deck)
     q = 0.5 * config.air_density_kgpm3 * (along**2 + up**2)
     drag = q * deck.depth_m * c_d
     lift = q * deck.width_m * c_l
     moment = q * deck.width_m**2 * c_m
-    forces[:, 1] = s * (drag * np.cos(inflow) - lift * np.sin(inflow)) * length
-    forces[:, 2] = (drag * np.sin(inflow) + lift * np.cos(inflow)) * length
+    cos_inflow, sin_inflow = np.cos(inflow), np.sin(inflow)
+    forces[:, 1] = s * (drag * cos_inflow - lift * sin_inflow) * length
+    forces[:, 2] = (drag * sin_inflow + lift * cos_inflow) * length
     forces[:, 3] = -s * moment * length
     return forces

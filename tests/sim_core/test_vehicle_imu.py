@@ -80,3 +80,22 @@ def test_bad_shape_is_named() -> None:
     imu = ImuModel(ImuConfig(), np.random.default_rng(1))
     with pytest.raises(VehicleError, match=r"\(K, 3\)"):
         imu.measure(np.zeros((5, 2)), *_still(5)[1:])
+
+
+def test_noise_drawn_ahead_equals_drawing_it_call_by_call() -> None:
+    """The white noise is drawn in blocks ahead of use; the readings must be those of
+    rng.normal(0, sigma, (k, 3)) for the force, then for the rate, at each call, for any
+    mix of call sizes (including calls larger than a block)."""
+    config = ImuConfig()
+    imu = ImuModel(config, np.random.default_rng(11))
+    rng = np.random.default_rng(11)
+    bias_force = rng.normal(0.0, config.accel_bias_sigma_mps2, 3)
+    bias_rate = rng.normal(0.0, config.gyro_bias_sigma_rps, 3)
+    for k in (1, 1, 3, 700, 1, 2500, 1, 2):
+        samples = imu.measure(*_still(k))
+        force = samples.specific_force_clean_mps2 + bias_force
+        force = force + rng.normal(0.0, imu.accel_sigma_mps2, (k, 3))
+        rate = samples.angular_velocity_clean_rps + bias_rate
+        rate = rate + rng.normal(0.0, imu.gyro_sigma_rps, (k, 3))
+        assert np.array_equal(samples.specific_force_mps2, force)
+        assert np.array_equal(samples.angular_velocity_rps, rate)
