@@ -337,6 +337,10 @@ class CrossingSimulation:
             block_steps=solver_cfg.input_block_steps,
         )
         self.imu = ImuModel(scenario.imu, scenario.rng("imu"))
+        # point_motion is linear in q: its (n_dof, 3) map of the IMU mount, built once.
+        self._mount_map = self.car_model.point_motion(
+            np.eye(self.car_model.n_dof), self.imu.mount_m
+        )
         names_ = self.car_model.dof_names
         self._sway = names_.index("y") if "y" in names_ else -1
         self._bounce = names_.index("z")
@@ -407,7 +411,7 @@ class CrossingSimulation:
         car = self.car_groups[group]
         state = car.state
         q, v, a = state.q[vehicle], state.v[vehicle], state.a[vehicle]
-        acc = self.car_model.point_motion(a[None, :], self.imu.mount_m)
+        acc = a[None, :] @ self._mount_map
         roll, pitch = self.car_model.tilt(q[None, :])
         roll_rate, pitch_rate = self.car_model.tilt(v[None, :])
         imu = self.imu.measure(acc, roll, pitch, roll_rate, pitch_rate)
