@@ -9,7 +9,11 @@ default double-indexed one (Deodatis 1996, about N_s^2 / 2 complex FFTs) and the
 single-indexed one (one comb k / T, the Markov recursion for the coherence, N_s real
 FFTs). The single-indexed generator builds a component's period on first use and keeps
 it, so it is timed from a fresh generator (setup included). The accuracy figures average
-over ``SEEDS`` seeds for each comb. Prints figures only (no assertions on time).
+over ``SEEDS`` seeds for each comb. Last, the KPH preset's wind (52 stations) as a
+crossing uses it: a fresh generator and ``generate`` over the crossing's span
+(``CROSSING_SPAN_S``, the 614 samples that ``sim_core.vbi.simulate`` asks for a 30.6 s
+crossing), where the double comb evaluates only those samples. Prints figures only (no
+assertions on time).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import time
 
 import numpy as np
 
+from sim_core.scenario import preset
 from sim_core.wind.config import WindConfig
 from sim_core.wind.field import SpectralWindGenerator
 from sim_core.wind.statistics import check_field
@@ -26,6 +31,8 @@ CASE = WindConfig(x_end_m=490.0, n_points=50)
 SINGLE = CASE.replace(frequency_indexing="single")
 DIRECT_STEPS = 120
 SEEDS = 8
+#: The span of wind field that a KPH crossing generates (614 steps of 0.05 s).
+CROSSING_SPAN_S = 614 * 0.05
 
 
 def _best_of(repeats: int, action: object) -> float:
@@ -101,6 +108,24 @@ def main() -> None:
 
     for label, config in (("double", CASE), ("single", SINGLE)):
         _accuracy(label, config)
+    _crossing()
+
+
+def _crossing() -> None:
+    """Print setup + generate of the KPH preset's crossing span for both combs."""
+    wind = preset("kph").wind
+    print(
+        f"KPH preset crossing: {wind.n_points} stations, {CROSSING_SPAN_S:g} s of u and w "
+        f"at {wind.sample_rate_hz:g} Hz (best of 5)"
+    )
+    for label, config in (("double", wind), ("single", wind.replace(frequency_indexing="single"))):
+        elapsed = _best_of(
+            5,
+            lambda config=config: SpectralWindGenerator(config, np.random.default_rng(0)).generate(
+                0.0, CROSSING_SPAN_S
+            ),
+        )
+        print(f"  {label} comb: setup and generate    {elapsed:8.3f} s")
 
 
 def _accuracy(label: str, config: WindConfig) -> None:

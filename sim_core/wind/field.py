@@ -49,9 +49,16 @@ period ``T = 1 / dn`` and ``t_p = p dt``::
 so for every column m the sum over l is one inverse FFT of length M of the coefficients
 ``B_jm,l = sqrt(2 S dn) L_jm exp(i phi_ml)`` (zero for l >= N_f), evaluated at
 ``q = p mod M`` and multiplied by the phase ``exp(i 2 pi m p / (N_s M))``. The cost is
-about N_s^2 / 2 FFTs of length M, i.e. O(N_s^2 N_f log N_f), instead of O(N_s^2 N_f N_t)
-for the direct double sum (:meth:`SpectralWindGenerator.direct_sum`, kept as the
-reference). Consistency: ``dt`` and ``T`` fix ``M = T / dt``; the cut-off ``N_f dn`` must not
+at most about N_s^2 / 2 FFTs of length M, i.e. O(N_s^2 N_f log N_f), instead of
+O(N_s^2 N_f N_t) for the direct double sum (:meth:`SpectralWindGenerator.direct_sum`, kept
+as the reference). Less for a window of K << M samples: all components share the factor
+(built once per column, one exponential per element), and the factor of row j decays with
+frequency as ``exp(-a (x_j - x_m))``, below ``exp(-41)`` (round-off, bound in
+``_TRUNCATION_EXPONENT``) after ``L_j ~ 41 V0 / (lambda dn (x_j - x_m))`` lines; a row with
+``L_j + K`` well below M is summed at the K samples only by the chirp-z transform (two FFTs
+of length about ``L_j + K``). For the KPH preset's crossing (52 points, K = 614, M = 12000)
+that leaves full FFTs to the rows j = m and m + 1 and cuts the cost about threefold.
+Consistency: ``dt`` and ``T`` fix ``M = T / dt``; the cut-off ``N_f dn`` must not
 exceed the Nyquist frequency ``M dn / 2``. When it equals it (the KPH preset: 10 Hz at
 20 Hz), the last column's top line sits at Nyquist, where a sampled cosine keeps only
 ``cos(phi)`` of its amplitude; that line holds about 1e-6 of u's variance.
@@ -138,6 +145,39 @@ from sim_core.wind.spectra import Component, cell_variances, shear_velocity, spe
 
 FloatArray = NDArray[np.float64]
 
+#: Floor on the exponents of the coherence factor's exponentials (``exp(-600)`` is about
+#: 3e-261): a smaller value changes no sum beyond round-off, while exponentials that
+#: underflow (below about -708) are some 30 to 300 times slower in numpy, and their
+#: subnormal results slow every product and FFT that they enter.
+_EXPONENT_FLOOR = -600.0
+
+#: Lines whose row-normalised factor lies below ``exp(-41)`` (about 1.6e-18) in a row are
+#: left out of that row's sum (:meth:`SpectralWindGenerator._double_series`): with
+#: ``sum_l |B_ml|^2 = 2 sigma^2`` (sigma^2 the band variance) and s_m <= 1, the left-out
+#: terms of the N_s columns add up to less than ``N_s sqrt(2 N_f) 1.6e-18 sigma`` (1e-14 of
+#: the rms sigma for the KPH preset), i.e. round-off.
+_TRUNCATION_EXPONENT = -41.0
+
+#: The double comb is evaluated in blocks of this many samples, aligned on its multiples from
+#: sample 0 (:meth:`SpectralWindGenerator._double_blocks`): how a block is summed (which
+#: rows by chirp-z, how they are batched) depends on its span, so a sample's value then
+#: depends on its index alone, not on the span asked for, and an offline run and the wind
+#: node's chunks agree bit for bit.
+_BLOCK_SAMPLES = 1024
+
+#: Rows of a column per chirp-z sum (padded to its widest row).
+_CHIRP_ROWS = 2
+
+#: Chirp-z sums of one FFT length (from any columns) per FFT call.
+_CHIRP_BATCH = 8
+
+#: Rows per batch of the row norms (each batch over its widest row's lines).
+_NORM_ROWS = 8
+
+#: A row is summed by the chirp-z transform when its two FFTs of length P cost less than
+#: this fraction of one FFT of length M (in units of ``n log2 n``; tuned on one core).
+_CHIRP_COST_RATIO = 1.0
+
 
 def coherence_cholesky(
     x_m: ArrayLike, n_hz: ArrayLike, *, mean_speed_mps: float, decay: float
@@ -175,6 +215,31 @@ def _stations(x_m: ArrayLike, *, sorted_required: bool) -> FloatArray:
     if sorted_required and np.any(np.diff(x) < 0.0):
         raise WindInputError("x_m must be sorted in increasing order")
     return x
+
+
+def _chirp_size_limit(fft_cost: float, ratio: float) -> int:
+    """Largest length P whose two FFTs (chirp-z) cost less than ``ratio`` times one FFT
+    of cost ``fft_cost``, costs in units of ``n log2 n`` (bisection)."""
+    low, high = 1, max(2, math.ceil(fft_cost))
+    while high - low > 1:
+        middle = (low + high) // 2
+        if 2.0 * middle * math.log2(middle) < ratio * fft_cost:
+            low = middle
+        else:
+            high = middle
+    return low
+
+
+def _chirp_kernel(m_len: int, n_samples: int, length: int) -> NDArray[np.complex128]:
+    """FFT of the chirp ``exp(-i pi n^2 / M)`` wrapped onto ``length`` points, over length.
+
+    Index i holds n = i for i < K and n = i - length above (the lags -(length - K) ..
+    K - 1 of the chirp-z convolution); the factor 1 / length stands for the inverse FFT's.
+    """
+    n = np.arange(length, dtype=np.int64)
+    n = np.where(n < n_samples, n, n - length)
+    chirp = np.exp((-1j * np.pi / m_len) * np.mod(n * n, 2 * m_len))
+    return np.asarray(np.fft.fft(chirp) / length, dtype=np.complex128)
 
 
 @dataclass(frozen=True)
@@ -305,7 +370,7 @@ class SpectralWindGenerator:
 
     See the module docstring for the equations, periodicity and the FFT evaluation of
     both frequency combs (``config.frequency_indexing``): ``"double"``, Deodatis' (1996)
-    double-indexed frequencies, about N_s^2 / 2 complex FFTs, each sample ergodic over
+    double-indexed frequencies, up to about N_s^2 / 2 complex FFTs, each sample ergodic over
     its period N_s / dn; ``"single"``, one comb n_l = l dn (l = 1 .. N_f) for all points
     (Shinozuka & Deodatis 1991), N_s real FFTs, period 1 / dn, the same ensemble
     statistics but no per-sample ergodicity in correlation. Velocities are in m/s,
@@ -369,10 +434,11 @@ class SpectralWindGenerator:
             self.frequencies_hz = (
                 np.arange(self.n_frequencies)[None, :] + columns / self.n_points
             ) * self.frequency_step_hz
-            norm = np.zeros((self.n_points, self.n_frequencies))
-            for m in range(self.n_points):
-                norm[m:] += self._unit_column(m) ** 2
+            norm = self._row_norms()
             self._row_scale = 1.0 / np.sqrt(norm)
+            # log(1 / sqrt(norm)), folded into the exponent of the factor by component.
+            self._log_row_scale = -0.5 * np.log(norm)
+            self._log_row_scale_max = self._log_row_scale.max(axis=1)
         table_shape = (self.n_points, self.n_frequencies)
         # Uncorrelated coefficients B_ml (row m: column m, i.e. the m-th sorted point).
         self._coefficients: dict[str, NDArray[np.complex128]] = {}
@@ -421,6 +487,15 @@ class SpectralWindGenerator:
             return self._config.period_s
         return self.n_points * self._config.period_s
 
+    @property
+    def block_s(self) -> float:
+        """Span that costs one evaluation, s: the double comb sums aligned blocks of
+        ``_BLOCK_SAMPLES`` samples from t = 0 (ask for spans on that grid, as the wind node
+        does); the single comb builds its whole period at once, so its period."""
+        if self.frequency_indexing == "single":
+            return self._config.period_s
+        return _BLOCK_SAMPLES * self.dt_s
+
     def target_psd(self, component: Component, n_hz: ArrayLike) -> FloatArray:
         """Target one-sided PSD per Hz of ``component`` (eq. 9), (m/s)^2/Hz."""
         return spectrum(
@@ -432,15 +507,98 @@ class SpectralWindGenerator:
             vertical_form=self._config.vertical_spectrum,  # type: ignore[arg-type]
         )
 
-    def _unit_column(self, m: int, n_hz: FloatArray | None = None) -> FloatArray:
-        """Column m (0-based) of L, shape (N - m, N_f), sorted rows, at the frequencies
-        ``n_hz`` (shape (N_f,)); by default column m's own comb n_ml (double)."""
+    def _decay_and_scale(
+        self, m: int, n_hz: FloatArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """``a = lambda n / V0`` and ``s_m`` of the closed-form factor for column m (0-based)
+        at the frequencies ``n_hz`` (by default column m's own comb n_ml), each (N_f,)."""
         x = self._x_sorted
         n = self.frequencies_hz[m] if n_hz is None else n_hz
         a = self._config.coherence_decay * n / self._config.mean_speed_mps
         gap = np.inf if m == 0 else x[m] - x[m - 1]
-        scale = np.sqrt(-np.expm1(-2.0 * a * gap))
+        return a, np.sqrt(-np.expm1(-2.0 * a * gap))
+
+    def _unit_column(self, m: int, n_hz: FloatArray | None = None) -> FloatArray:
+        """Column m (0-based) of L, shape (N - m, N_f), sorted rows, at the frequencies
+        ``n_hz`` (shape (N_f,)); by default column m's own comb n_ml (double)."""
+        x = self._x_sorted
+        a, scale = self._decay_and_scale(m, n_hz)
         return np.exp(-np.outer(x[m:] - x[m], a)) * scale[None, :]
+
+    def _row_norms(self) -> FloatArray:
+        """``sum_m L_jm(n_ml)^2`` for every sorted row j and line l, shape (N, N_f) (double).
+
+        Column by column as ``exp(-2 a_ml (x_j - x_m)) s_ml^2``, a few rows at a time, each
+        batch over the lines where some of its terms exceed ``exp(2 _TRUNCATION_EXPONENT)``
+        (:meth:`_needed_lines`; the terms left out change no norm beyond round-off).
+        """
+        x = self._x_sorted
+        n_s, n_f = self.n_points, self.n_frequencies
+        norm = np.zeros((n_s, n_f))
+        work = np.empty(n_s * n_f)
+        for m in range(n_s):
+            a, scale = self._decay_and_scale(m)
+            weight = scale * scale
+            needed = self._needed_lines(m, np.zeros(n_s - m))
+            for begin in range(0, n_s - m, _NORM_ROWS):
+                end = min(begin + _NORM_ROWS, n_s - m)
+                width = int(needed[begin:end].max())
+                part = work[: (end - begin) * width].reshape(end - begin, width)
+                np.multiply.outer(x[m + begin : m + end] - x[m], -2.0 * a[:width], out=part)
+                np.maximum(part, _EXPONENT_FLOOR, out=part)
+                np.exp(part, out=part)
+                part *= weight[None, :width]
+                norm[m + begin : m + end, :width] += part
+        return norm
+
+    def _needed_lines(self, m: int, log_scale: FloatArray) -> FloatArray:
+        """Lines per row j >= m of column m (0-based) holding all the terms
+        ``exp(log_scale_j - a_ml (x_j - x_m))`` that reach ``exp(_TRUNCATION_EXPONENT)``.
+
+        With ``a_ml = rate (l + (m + 1) / N_s)`` (``rate = lambda dn / V0``), a term
+        reaches it for ``l + (m + 1) / N_s <= (log_scale_j - _TRUNCATION_EXPONENT) /
+        (rate (x_j - x_m))``; one line is added for safety. Shape (N - m,), floats holding
+        integers in [0, N_f]; N_f where x_j = x_m.
+        """
+        n_s, n_f = self.n_points, self.n_frequencies
+        rate = self._config.coherence_decay * self.frequency_step_hz / self._config.mean_speed_mps
+        gap = self._x_sorted[m:] - self._x_sorted[m]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = (log_scale - _TRUNCATION_EXPONENT) / (rate * gap)
+        needed = np.clip(np.floor(bound - (m + 1) / n_s) + 2.0, 0.0, n_f)
+        needed[~np.isfinite(bound)] = n_f
+        return needed
+
+    def _scaled_exponential(
+        self,
+        m: int,
+        rows: slice | None = None,
+        n_lines: int | None = None,
+        out: FloatArray | None = None,
+    ) -> FloatArray:
+        """``exp(-a_ml (x_j - x_m)) / sqrt(sum_k L_jk(n_ml)^2)`` for rows j >= m (double).
+
+        Column m of the row-normalised factor (:meth:`_column_factor`) without its column
+        scale s_m, which :meth:`_double_series` folds into the coefficients: one exponential
+        per element, the row scale entering its exponent (floored at ``_EXPONENT_FLOOR``).
+
+        Args:
+            m: the column (0-based).
+            rows: rows of the column, counted from row m (default: all, N - m).
+            n_lines: the first lines l only (default: all N_f).
+            out: a work buffer of the result's shape, written and returned.
+        """
+        n_lines = self.n_frequencies if n_lines is None else n_lines
+        rows = slice(0, self.n_points - m) if rows is None else rows
+        x = self._x_sorted[m:][rows]
+        n = self.frequencies_hz[m, :n_lines]
+        a = self._config.coherence_decay * n / self._config.mean_speed_mps
+        if out is None:
+            out = np.empty((x.size, n_lines))
+        np.multiply.outer(x - self._x_sorted[m], a, out=out)
+        np.subtract(self._log_row_scale[m:][rows, :n_lines], out, out=out)
+        np.maximum(out, _EXPONENT_FLOOR, out=out)
+        return np.exp(out, out=out)
 
     def _column_factor(self, m: int) -> FloatArray:
         """:meth:`_unit_column` with the row normalisation of the module docstring."""
@@ -503,34 +661,163 @@ class SpectralWindGenerator:
         self._check_component(name)
         if n_samples < 0:
             raise WindInputError(f"n_samples = {n_samples!r} must be >= 0")
+        if self.frequency_indexing == "single":
+            m_len = self.sample_count
+            p = start_index + np.arange(n_samples, dtype=np.int64)
+            first = start_index % m_len
+            # Within one base period the table is read as a slice, else gathered mod M.
+            window: slice | NDArray[np.int64] = (
+                slice(first, first + n_samples) if first + n_samples <= m_len else np.mod(p, m_len)
+            )
+            period = self._single_table(name)
+            # Rows back to the order given, in the same gather as the time window.
+            if isinstance(window, slice):
+                return period[self._rank, window].T
+            return period[self._rank[:, None], window[None, :]].T
+        out = self._double_blocks((name,), start_index, n_samples)[0]
+        unsorted = np.empty_like(out)
+        unsorted[self._order] = out
+        return unsorted.T
+
+    def _double_blocks(
+        self, names: tuple[Component, ...], start_index: int, n_samples: int
+    ) -> FloatArray:
+        """:meth:`_double_series` over the aligned blocks of ``_BLOCK_SAMPLES`` that cover
+        the samples asked for, cut to them: shape (len(names), N, n_samples)."""
+        if n_samples == 0:
+            return np.zeros((len(names), self.n_points, 0))
+        size = _BLOCK_SAMPLES
+        first_block = start_index // size
+        last_block = (start_index + n_samples - 1) // size
+        parts = [
+            self._double_series(names, block * size, size)
+            for block in range(first_block, last_block + 1)
+        ]
+        joined = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=2)
+        offset = start_index - first_block * size
+        return joined[:, :, offset : offset + n_samples]
+
+    def _double_series(
+        self, names: tuple[Component, ...], start_index: int, n_samples: int
+    ) -> FloatArray:
+        """Samples ``start_index ...`` of the double comb's components ``names``.
+
+        The components share the frequencies and hence the factor: each column m's
+        row-normalised factor is built once (:meth:`_scaled_exponential`), its column scale
+        s_m folded into every component's coefficients. Each row's sum over l,
+        ``z_q = sum_l c_l exp(i 2 pi l q / M)``, is needed at the K requested samples
+        only, and the factor of row j >= m decays with frequency the faster the farther
+        x_j lies from x_m, to below ``exp(_TRUNCATION_EXPONENT)`` after some L_j lines.
+        Rows whose L_j + K - 1 is small enough are summed by the chirp-z transform
+        (Bluestein: ``l k = (l^2 + k^2 - (k - l)^2) / 2`` turns the K sums into one
+        convolution, two FFTs of a length P >= L_j + K - 1); the others, of all the
+        components, go through one inverse FFT of length M (``norm="forward"``: the plain
+        sum), read at the requested samples. The chirp-z sums of a few rows each are
+        batched across the columns by FFT length.
+
+        Returns:
+            Shape (len(names), N, n_samples), rows sorted by x, m/s.
+        """
         n_s, m_len, n_f = self.n_points, self.sample_count, self.n_frequencies
+        tables = [self._coefficient_table(name) for name in names]
+        count = len(tables)
+        if n_samples == 0:
+            return np.zeros((count, n_s, 0))
         p = start_index + np.arange(n_samples, dtype=np.int64)
         first = start_index % m_len
         # Within one base period the FFT output is read as a slice, else gathered mod M.
         window: slice | NDArray[np.int64] = (
             slice(first, first + n_samples) if first + n_samples <= m_len else np.mod(p, m_len)
         )
-        if self.frequency_indexing == "single":
-            period = self._single_table(name)
-            # Rows back to the order given, in the same gather as the time window.
-            if isinstance(window, slice):
-                return period[self._rank, window].T
-            return period[self._rank[:, None], window[None, :]].T
-        coefficients = self._coefficient_table(name)
         full = n_s * m_len
-        out = np.zeros((n_s, n_samples))
-        block = np.zeros((n_s, m_len), dtype=complex)
+        # Chirp-z: rows up to this many lines beat the FFT of length M (two FFTs of P).
+        fft_cost = m_len * math.log2(m_len)
+        chirp_size = _chirp_size_limit(fft_cost, _CHIRP_COST_RATIO)
+        chirp_lines = chirp_size - n_samples + 1
+        # The chirps exp(i pi (l^2 + 2 l q_0) / M) and exp(i pi k^2 / M), integers mod 2M.
+        lines = np.arange(min(max(chirp_lines, 0), n_f), dtype=np.int64)
+        chirp_in = np.exp((1j * np.pi / m_len) * np.mod(lines * (lines + 2 * first), 2 * m_len))
+        steps = np.arange(n_samples, dtype=np.int64)
+        chirp_out = np.exp((1j * np.pi / m_len) * np.mod(steps * steps, 2 * m_len))
+        out = np.zeros((count, n_s, n_samples))
+        # The lines l >= N_f stay zero; the FFT writes into its own buffer.
+        spectra = np.zeros((count * n_s, m_len), dtype=np.complex128)
+        series = np.empty_like(spectra)
+        work = np.empty(n_s * n_f)
+        scales = np.empty((n_s, n_f))
+        # Column m's phase exp(i 2 pi (m + 1) p / (N_s M)) at the requested samples.
+        rotations = np.empty((n_s, n_samples), dtype=np.complex128)
+        # Chirp-z batches of rows (column m, rows begin:end of it, lines), by FFT length.
+        batches: dict[int, list[tuple[int, int, int, int]]] = {}
         for m in range(n_s):
-            rows = block[: n_s - m]
-            # The factor M turns numpy's normalised inverse FFT into the plain sum over l.
-            rows[:, :n_f] = self._column_factor(m) * (m_len * coefficients[m])[None, :]
-            series = scipy.fft.ifft(rows, axis=1)
+            rows = n_s - m
+            scales[m] = self._decay_and_scale(m)[1]
             angle = (2.0 * np.pi / full) * np.mod((m + 1) * p, full)
-            out[m:] += series.real[:, window] * np.cos(angle)[None, :]
-            out[m:] -= series.imag[:, window] * np.sin(angle)[None, :]
-        unsorted = np.empty_like(out)
-        unsorted[self._order] = out
-        return unsorted.T
+            np.cos(angle, out=rotations[m].real)
+            np.sin(angle, out=rotations[m].imag)
+            # Row j's factor exp(log r_j - a_ml (x_j - x_m)) (r_j: the row scale) stays
+            # below the truncation beyond its first needed[j] lines.
+            needed = self._needed_lines(m, self._log_row_scale_max[m:])
+            wide = np.flatnonzero(needed > chirp_lines)
+            split = int(wide[-1]) + 1 if wide.size else 0
+            for begin in range(split, rows, _CHIRP_ROWS):
+                end = min(begin + _CHIRP_ROWS, rows)
+                width = int(needed[begin:end].max())
+                if width:  # else nothing above the truncation
+                    length = scipy.fft.next_fast_len(width + n_samples - 1)
+                    batches.setdefault(length, []).append((m, begin, end, width))
+            if not split:
+                continue
+            factor = self._scaled_exponential(
+                m, slice(0, split), out=work[: split * n_f].reshape(split, n_f)
+            )
+            block = spectra[: count * split]
+            for c, table in enumerate(tables):
+                np.multiply(
+                    factor,
+                    (scales[m] * table[m])[None, :],
+                    out=block[c * split : (c + 1) * split, :n_f],
+                )
+            values = np.fft.ifft(block, axis=1, norm="forward", out=series[: count * split])
+            picked = values[:, window].reshape(count, split, n_samples)
+            out[:, m : m + split] += (picked * rotations[m]).real
+        # The chirp-z rows, batched across the columns by FFT length.
+        capacity = count * _CHIRP_ROWS * _CHIRP_BATCH
+        padded = np.empty(capacity * scipy.fft.next_fast_len(chirp_size), dtype=np.complex128)
+        transform = np.empty_like(padded)
+        for length, tasks in batches.items():
+            kernel = _chirp_kernel(m_len, n_samples, length)
+            for group in range(0, len(tasks), _CHIRP_BATCH):
+                chosen = tasks[group : group + _CHIRP_BATCH]
+                n_rows = count * sum(end - begin for _, begin, end, _ in chosen)
+                data = padded[: n_rows * length].reshape(n_rows, length)
+                data[:] = 0.0
+                base = 0
+                for m, begin, end, width in chosen:
+                    size = end - begin
+                    factor = self._scaled_exponential(
+                        m, slice(begin, end), width, out=work[: size * width].reshape(size, width)
+                    )
+                    for c, table in enumerate(tables):
+                        weight = scales[m, :width] * table[m, :width] * chirp_in[:width]
+                        row = base + c * size
+                        np.multiply(factor, weight[None, :], out=data[row : row + size, :width])
+                    base += count * size
+                transformed = np.fft.fft(
+                    data, axis=1, out=transform[: n_rows * length].reshape(data.shape)
+                )
+                transformed *= kernel[None, :]
+                np.fft.ifft(transformed, axis=1, norm="forward", out=data)
+                base = 0
+                for m, begin, end, _ in chosen:
+                    size = end - begin
+                    picked = data[base : base + count * size, :n_samples]
+                    phase = chirp_out * rotations[m]
+                    out[:, m + begin : m + end] += (
+                        picked.reshape(count, size, n_samples) * phase
+                    ).real
+                    base += count * size
+        return out
 
     def direct_sum(self, name: Component, t_s: ArrayLike) -> FloatArray:
         """The double sum of eq. 8 evaluated term by term (reference; slow), shape (K, N).
@@ -585,9 +872,17 @@ class SpectralWindGenerator:
             raise WindInputError(f"duration_s = {duration_s!r} s holds no time step")
         if np.any(np.diff(self._x_sorted) <= 0.0):
             raise WindInputError("a sampled field needs distinct stations")
-        values = {
-            name: self.component(name, start, count)[:, self._order] for name in self.components
-        }
+        if self.frequency_indexing == "single":
+            values = {
+                name: self.component(name, start, count)[:, self._order]
+                for name in self.components
+            }
+        else:
+            # All components in one pass over the columns, rows already sorted by x.
+            series = self._double_blocks(self.components, start, count)
+            values = {
+                name: np.ascontiguousarray(series[c].T) for c, name in enumerate(self.components)
+            }
         zeros = np.zeros((count, self.n_points))
         return SampledWindField(
             t_s=(start + np.arange(count, dtype=np.float64)) * self.dt_s,

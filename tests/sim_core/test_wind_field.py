@@ -67,6 +67,92 @@ def test_fft_equals_direct_double_sum() -> None:
         assert np.max(np.abs(direct)) > 0.5
 
 
+#: Unequally spaced stations over 500 m (given unsorted) with a 10 Hz cut-off: far from
+#: a point the factor falls below the truncation within a few lines, so the double comb
+#: uses all three of its evaluations (full FFT, chirp-z, and the truncation).
+UNEVEN_STATIONS = [0.0, 500.0, 3.0, 11.0, 40.0, 95.0, 180.0, 260.0, 330.0, 415.0, 470.0]
+UNEVEN = WindConfig(period_s=600.0, sample_rate_hz=20.0, cutoff_hz=10.0)
+
+
+def test_fast_factor_equals_the_direct_formula_on_uneven_stations() -> None:
+    """Row norms and the row-normalised factor against np.exp of the outer product."""
+    # dn = 1e-5 Hz: column 1's first line n = dn / N is 1e-6 Hz, where s -> 0.
+    config = UNEVEN.replace(period_s=1e5, sample_rate_hz=0.004, cutoff_hz=0.002)
+    for conf in (config, UNEVEN):
+        generator = SpectralWindGenerator(conf, np.random.default_rng(0), x_m=UNEVEN_STATIONS)
+        x = np.sort(np.asarray(UNEVEN_STATIONS))
+        n_s = x.size
+        columns = []
+        for m in range(n_s):
+            a = 7.0 * generator.frequencies_hz[m] / 20.0
+            scale = np.ones_like(a) if m == 0 else np.sqrt(-np.expm1(-2.0 * a * (x[m] - x[m - 1])))
+            columns.append(np.exp(-np.outer(x[m:] - x[m], a)) * scale)
+        norm = np.zeros((n_s, generator.n_frequencies))
+        for m, column in enumerate(columns):
+            norm[m:] += column**2
+        np.testing.assert_allclose(generator._row_norms(), norm, rtol=1e-13)
+        if conf is config:
+            assert generator.frequencies_hz[0, 0] == pytest.approx(1e-5 / n_s)
+            assert columns[1][0, 0] < 0.01  # s_2 -> 0 as n -> 0
+        for m, column in enumerate(columns):
+            expected = column / np.sqrt(norm[m:])
+            scale = generator._decay_and_scale(m)[1]
+            fast = generator._scaled_exponential(m) * scale
+            np.testing.assert_allclose(fast, expected, rtol=1e-12, atol=1e-250)
+            np.testing.assert_allclose(fast, generator._column_factor(m), rtol=1e-12, atol=1e-250)
+            part = generator._scaled_exponential(m, slice(1, 3), 7) * scale[:7]
+            np.testing.assert_allclose(part, expected[1:3, :7], rtol=1e-12, atol=1e-250)
+
+
+def _full_fft_reference(
+    generator: SpectralWindGenerator, name: str, start: int, count: int
+) -> np.ndarray:
+    """The double comb evaluated as in eq. 8 by one FFT of length M per row and column:
+    the direct factor (:meth:`_column_factor`), no truncation; rows sorted by x."""
+    n_s, m_len, n_f = generator.n_points, generator.sample_count, generator.n_frequencies
+    coefficients = generator._coefficient_table(name)  # type: ignore[arg-type]
+    p = start + np.arange(count)
+    out = np.zeros((n_s, count))
+    for m in range(n_s):
+        block = np.zeros((n_s - m, m_len), dtype=complex)
+        block[:, :n_f] = generator._column_factor(m) * coefficients[m]
+        series = np.fft.ifft(block, axis=1, norm="forward")[:, np.mod(p, m_len)]
+        out[m:] += np.real(series * np.exp(2j * np.pi * (m + 1) * p / (n_s * m_len)))
+    return out.T
+
+
+@pytest.mark.parametrize(
+    "start, count", [(0, 300), (11_000, 1_500), (7 * 12_000 + 5, 40), (333, 2_500)]
+)
+def test_double_comb_equals_the_full_fft_evaluation(start: int, count: int) -> None:
+    """Chirp-z rows, truncated rows and FFT rows against one FFT per row and column, over
+    spans that cross evaluation blocks and wrap the base period."""
+    generator = SpectralWindGenerator(UNEVEN, np.random.default_rng(5), x_m=UNEVEN_STATIONS)
+    assert generator.sample_count == 12_000
+    values = generator.generate(start * generator.dt_s, count * generator.dt_s)
+    for name, field_values in (("u", values.u_mps), ("w", values.w_mps)):
+        reference = _full_fft_reference(generator, name, start, count)
+        rms = np.sqrt(np.mean(reference**2))
+        assert rms > 0.5
+        assert np.max(np.abs(field_values - reference)) < 1e-13 * rms
+        alone = generator.component(name, start, count)[:, generator._order]  # type: ignore[arg-type]
+        assert np.max(np.abs(alone - reference)) < 1e-13 * rms
+    assert generator.component("u", start, 0).shape == (0, len(UNEVEN_STATIONS))
+
+
+def test_a_sample_does_not_depend_on_the_span_asked_for() -> None:
+    """The double comb sums aligned blocks (``block_s``): an offline run's one span and the
+    wind node's chunks give the same samples bit for bit."""
+    generator = SpectralWindGenerator(UNEVEN, np.random.default_rng(2), x_m=UNEVEN_STATIONS)
+    dt = generator.dt_s
+    whole = generator.generate(0.0, 120.0)
+    assert generator.block_s == pytest.approx(1024 * dt)
+    for start, count in ((0, 614), (37, 1500), (1024, 1024), (2000, 400)):
+        part = generator.generate(start * dt, count * dt)
+        for name in ("u_mps", "w_mps"):
+            assert np.array_equal(getattr(part, name), getattr(whole, name)[start : start + count])
+
+
 @pytest.mark.parametrize("cutoff_hz", [1.5, 2.0])  # 2 Hz: the top line at Nyquist
 def test_single_indexed_fft_equals_direct_sum(cutoff_hz: float) -> None:
     stations = [30.0, 0.0, 12.0, 5.0, 40.0]

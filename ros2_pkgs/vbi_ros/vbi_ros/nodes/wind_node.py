@@ -26,7 +26,7 @@ from vbi_interfaces.msg import WindField
 
 from sim_core.wind.field import SampledWindField, SpectralWindGenerator
 from vbi_ros import conversions, names, qos
-from vbi_ros.nodes.runner import run_node, use_sim_time
+from vbi_ros.nodes.runner import queued, run_node, use_sim_time
 from vbi_ros.parameters import declare_ranged, declare_scenario
 
 #: Most queued /clock ticks taken in one callback (see :meth:`WindNode._on_clock`).
@@ -59,7 +59,7 @@ class WindNode(Node):
         ).value
         self.generator = SpectralWindGenerator(wind, self.scenario.rng("wind"))
         self.dt_ns = conversions.seconds_to_ns(self.generator.dt_s)
-        self.chunk_s = wind.period_s  # one base period: each chunk costs one set of FFTs
+        self.chunk_s = self.generator.block_s  # the span one evaluation of the field costs
         self.chunk: SampledWindField | None = None
         self.next_index = 0
         self.direction_rad = math.copysign(math.pi / 2, wind.direction_sign)
@@ -84,14 +84,9 @@ class WindNode(Node):
         # Ticks queued behind this one (a graph at factor 0 sends bursts) are taken here too:
         # publishing up to each tick in turn publishes what publishing up to the latest does,
         # in the same order, at one executor round per burst instead of one per tick.
-        clock_ns = conversions.time_to_ns(msg.clock)
-        sub = self.clock_sub
-        with sub.handle:
-            for _ in range(_BURST):
-                taken = sub.handle.take_message(sub.msg_type, sub.raw)
-                if taken is None:
-                    break
-                clock_ns = max(clock_ns, conversions.time_to_ns(taken[0].clock))
+        clock_ns = max(
+            conversions.time_to_ns(tick.clock) for tick in queued(self.clock_sub, msg, _BURST)
+        )
         self._publish_until(clock_ns)
 
     def _row(self, index: int) -> tuple[int, np.ndarray]:
