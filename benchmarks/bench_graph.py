@@ -14,7 +14,12 @@ the ``/clock`` ticks) are those of the offline :class:`CrossingSimulation` for t
 the closing line; odometry and GNSS are every ``odometry_every``-th and ``gnss_every``-th of
 them (the simulator's defaults, which the launch does not override). ``python
 benchmarks/bench_graph.py --repeat 3`` reports the best of three factor-0 runs (the machine
-is shared: timing is noisy); it exits with status 1 if any run lost a message.
+is shared: timing is noisy), then each run's figures; it exits with status 1 if any run lost
+a message.
+
+``vbi launch`` gives the nodes its Fast DDS profile (``vbi_ros/dds/fastdds_local.xml``: a
+50 ms writer heartbeat) unless ``FASTRTPS_DEFAULT_PROFILES_FILE`` is set; to measure with
+Fast DDS's defaults (3 s), point that variable at a profile file with no profile in it.
 """
 
 from __future__ import annotations
@@ -162,6 +167,15 @@ def main(repeats: int = 1, duration_s: float = DURATION_S) -> int:
         f"whole launch incl. start-up {best.total_s:.1f} s)",
         flush=True,
     )
+    if repeats > 1:
+        for index, (run, recorded_imu) in enumerate(runs):
+            print(
+                f"  run {index + 1}: x{run.factor:.2f}, stepping alone "
+                f"x{run.stepping_factor:.2f}, {run.acknowledgements_s:.2f} s waiting for "
+                "acknowledgements, "
+                f"{recorded_imu}/{imu_expected} IMU messages recorded",
+                flush=True,
+            )
     for line in lost:
         print(f"  MESSAGES LOST in {line}", flush=True)
     return 1 if lost else 0

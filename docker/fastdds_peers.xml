@@ -7,6 +7,9 @@
     export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT   # let this file decide discovery
   List the address of every host that runs nodes of the graph (its own may stay in the list).
   The same file with other addresses is used by tests/ros/test_multihost.py.
+  It also shortens the heartbeat period of reliable writers from 3 s to 50 ms, as the profile
+  that `vbi launch` uses when none is set (ros2_pkgs/vbi_ros/vbi_ros/dds/fastdds_local.xml, which
+  explains the choice): with this file set, that one is not used.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -28,5 +31,15 @@
         </builtin>
       </rtps>
     </participant>
+    <!-- A reader acknowledges (and asks again for what it missed) only in answer to a
+         heartbeat: 50 ms instead of 3 s bounds the end-of-run wait for acknowledgements. -->
+    <data_writer profile_name="vbi_short_heartbeat" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>50000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

@@ -19,6 +19,12 @@ Each node runs as ``python -m <module> --ros-args ...`` of this interpreter. Its
 prefixed with its name. The graph stops (SIGINT, then SIGTERM, then SIGKILL, each after a grace
 period) when a node marked ``on_exit: shutdown`` ends, when any other node dies (named, with
 its exit status), or on Ctrl-C / SIGTERM of the launcher.
+
+The node processes get the launcher's environment (see :func:`node_environment`), plus, when
+the RMW is Fast DDS and the user has chosen no Fast DDS profile, the profile of
+``vbi_ros/dds/fastdds_local.xml`` (:data:`FASTDDS_PROFILE`): a 50 ms heartbeat period of
+reliable writers instead of 3 s, so that the end of a run does not wait seconds for the last
+acknowledgements.
 """
 
 from __future__ import annotations
@@ -48,6 +54,41 @@ EXECUTABLES: dict[str, str] = {
     "recorder_node": "vbi_ros.nodes.recorder_node",
     "player_node": "vbi_ros.nodes.player_node",
 }
+
+
+# The Fast DDS profile of local graphs: a short heartbeat of reliable writers, nothing else.
+FASTDDS_PROFILE = Path(__file__).resolve().parent / "dds" / "fastdds_local.xml"
+# Where Fast DDS looks for a profile: the variable Fast DDS 2.x reads (the 2.14 of the Jazzy
+# wheels reads only this one) and its Fast DDS 3 name; the file it loads from the working
+# directory unless SKIP_DEFAULT_XML_FILE=1 (and that file's Fast DDS 3 name).
+PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+WORKING_DIRECTORY_PROFILES = ("DEFAULT_FASTRTPS_PROFILES.xml", "DEFAULT_FASTDDS_PROFILES.xml")
+FASTDDS_RMWS = ("", "rmw_fastrtps_cpp")  # "": RMW_IMPLEMENTATION unset, the wheels' default
+
+
+def node_environment(base: Mapping[str, str], cwd: str | Path | None = None) -> dict[str, str]:
+    """The environment of the node processes: ``base``, made ready for the children.
+
+    The ROS wheels' bootstrap flag is dropped (each child must set its own library path),
+    output is unbuffered, and :data:`FASTDDS_PROFILE` becomes ``FASTRTPS_DEFAULT_PROFILES_FILE``
+    if the RMW is Fast DDS (``RMW_IMPLEMENTATION`` unset or ``rmw_fastrtps_cpp``) and the user
+    chose no profile: neither variable of :data:`PROFILE_VARIABLES` is set (even to an empty
+    value), and no default profile file that Fast DDS would load is in the working directory
+    ``cwd`` (that of the children, the current one by default).
+    """
+    env = dict(base)
+    env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    folder = Path.cwd() if cwd is None else Path(cwd)
+    users = any(name in env for name in PROFILE_VARIABLES) or (
+        env.get("SKIP_DEFAULT_XML_FILE") != "1"
+        and any((folder / name).is_file() for name in WORKING_DIRECTORY_PROFILES)
+    )
+    fastdds = env.get("RMW_IMPLEMENTATION", "") in FASTDDS_RMWS
+    # An install without the package data (a colcon build) keeps Fast DDS's defaults.
+    if fastdds and not users and FASTDDS_PROFILE.is_file():
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(FASTDDS_PROFILE)
+    return env
 
 
 class LaunchError(SimCoreError):
@@ -192,7 +233,8 @@ class GraphLauncher:
     Args:
         specs: the nodes, started in this order and stopped in reverse (the recorder, if
             first, is stopped last and so records everything the others sent).
-        env: environment of the node processes (``ROS_DOMAIN_ID`` etc.).
+        env: environment of the node processes (``ROS_DOMAIN_ID`` etc.), completed by
+            :func:`node_environment`; the launcher's own environment if None.
         output: where the prefixed node output goes.
         grace_s: wait after each of SIGINT and SIGTERM before the next signal.
     """
@@ -210,10 +252,7 @@ class GraphLauncher:
         if duplicates:
             raise LaunchError(f"node names must be unique: {sorted(duplicates)}")
         self._specs = list(specs)
-        self._env = dict(os.environ if env is None else env)
-        # The ROS wheels' bootstrapper must run in each child to set its library path.
-        self._env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
-        self._env.setdefault("PYTHONUNBUFFERED", "1")
+        self._env = node_environment(os.environ if env is None else env)
         self._output = output or sys.stdout
         self._grace_s = grace_s
         self._lock = threading.Lock()
