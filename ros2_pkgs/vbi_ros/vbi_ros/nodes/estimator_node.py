@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +23,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.subscription import Subscription
 from sensor_msgs.msg import Imu
 from vbi_interfaces.msg import (
     FrequencyEstimate,
@@ -36,7 +34,7 @@ from vbi_interfaces.msg import (
 
 from sim_core.identify.tracker import Estimate, EstimatorConfig, OnlineEstimator
 from vbi_ros import conversions, names, qos
-from vbi_ros.nodes.runner import run_node, use_sim_time
+from vbi_ros.nodes.runner import queued, run_node, use_sim_time
 from vbi_ros.parameters import config_from_parameters, declare_config, declare_scenario
 from vbi_ros.results import estimate_dict, modes_dicts
 
@@ -51,7 +49,7 @@ def method_name(config: EstimatorConfig) -> str:
     return "welch-" + ("contact-point-" if config.removes_vehicle else "") + METHOD
 
 
-#: Most queued messages of one stream taken in one callback (see :func:`queued`).
+#: Most queued messages of one stream taken in one callback (``runner.queued``).
 _BURST = 64
 
 
@@ -92,21 +90,6 @@ def spectrum_message(estimate: Estimate, channel: str) -> Spectrum:
     msg.unit = "m/s^2 (amplitude)"
     msg.channels = [SpectrumChannel(name=channel, power=spectrum.amplitude.tolist())]
     return msg
-
-
-def queued(subscription: Subscription, first: Any, limit: int = _BURST) -> Iterator[Any]:
-    """``first``, then up to ``limit`` messages already queued on ``subscription``, in order.
-
-    A graph at factor 0 sends bursts: taking them in one callback costs one executor round per
-    burst instead of one per message (the estimator takes the streams in any interleaving).
-    """
-    yield first
-    with subscription.handle:
-        for _ in range(limit):
-            taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
-            if taken is None:
-                return
-            yield taken[0]
 
 
 def estimator_defaults(scenario: object) -> EstimatorConfig:
@@ -172,12 +155,12 @@ class EstimatorNode(Node):
         tmp.replace(path)  # atomic: a reader never sees half a file
 
     def _on_imu(self, msg: Imu) -> None:
-        for sample in queued(self.imu_sub, msg):
+        for sample in queued(self.imu_sub, msg, _BURST):
             t_ns, force, rate = conversions.imu_arrays(sample)
             self._publish(self.estimator.add_imu(t_ns, force, rate))
 
     def _on_odometry(self, msg: Odometry) -> None:
-        for sample in queued(self.odometry_sub, msg):
+        for sample in queued(self.odometry_sub, msg, _BURST):
             t_ns = conversions.time_to_ns(sample.header.stamp)
             self._publish(self.estimator.add_odometry(t_ns, sample.pose.pose.position.x))
 

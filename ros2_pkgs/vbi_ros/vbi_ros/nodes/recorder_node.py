@@ -34,7 +34,7 @@ from vbi_ros.bag import qos as bag_qos
 from vbi_ros.bag.errors import BagError
 from vbi_ros.bag.frames import TF_STATIC_TYPE, StaticTransform, tf_static_cdr
 from vbi_ros.bag.writer import BagWriter
-from vbi_ros.nodes.runner import run_node, use_sim_time
+from vbi_ros.nodes.runner import queued, run_node, use_sim_time
 from vbi_ros.parameters import ParameterError, declare_scenario
 
 DEFAULT_EXCLUDE = r"^/(rosout|parameter_events)$"
@@ -244,20 +244,15 @@ class RecorderNode(Node):
         now_ns = self.get_clock().now().nanoseconds
         if not self._tf_written:
             self._write_tf_static(now_ns)
-        self.writer.write(topic, now_ns, data)
         # Take what else has queued up on this topic in the same callback (a graph at factor 0
         # sends bursts): one executor round per burst instead of one per message. They are
-        # logged at this receive time (the clock does not move inside a callback); the bound
-        # keeps the clock and the other topics from waiting long.
+        # logged at this receive time (the clock does not move inside a callback).
         subscription = self.subscriptions_by_topic.get(topic)
         if subscription is None:
+            self.writer.write(topic, now_ns, data)
             return
-        with subscription.handle:
-            for _ in range(_BURST):
-                taken = subscription.handle.take_message(subscription.msg_type, True)
-                if taken is None:
-                    break
-                self.writer.write(topic, now_ns, taken[0])
+        for message in queued(subscription, data, _BURST):
+            self.writer.write(topic, now_ns, message)
 
     def _write_tf_static(self, t_ns: int) -> None:
         latched = bag_qos.QosProfile(depth=1, durability="transient_local")

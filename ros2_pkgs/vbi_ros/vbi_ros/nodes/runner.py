@@ -10,7 +10,8 @@ failure the node reports (e.g. wind that never comes) with status 1.
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
@@ -18,12 +19,31 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.subscription import Subscription
 
 from sim_core.errors import SimCoreError
 
 
 class NodeFailure(SimCoreError):  # noqa: N818 (a failure, not a programming error)
     """A node cannot go on (the message says why); its process exits with status 1."""
+
+
+def queued(subscription: Subscription, first: Any, limit: int) -> Iterator[Any]:
+    """``first``, then up to ``limit`` messages already queued on ``subscription``, in order
+    (deserialized, or serialized bytes for a raw subscription).
+
+    A graph at factor 0 sends bursts: taking them in one callback costs one executor round per
+    burst instead of one per message. The bound keeps the node's other callbacks (the clock,
+    the other topics, timers) from waiting long. Uses ``subscription.handle.take_message``,
+    which rclpy's executor itself calls (not a public API; checked on the pinned wheels).
+    """
+    yield first
+    with subscription.handle:
+        for _ in range(limit):
+            taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+            if taken is None:
+                return
+            yield taken[0]
 
 
 def use_sim_time(node: Node) -> None:

@@ -43,13 +43,15 @@ from sim_core.geodesy import KPH_DATUM, map_to_geodetic
 from sim_core.vbi.simulate import CrossingSimulation, VehicleSample
 from sim_core.vbi.wind_stream import WindStream
 from vbi_ros import conversions, names, qos
-from vbi_ros.nodes.runner import NodeFailure, run_node
+from vbi_ros.nodes.runner import NodeFailure, queued, run_node
 from vbi_ros.parameters import declare_ranged, declare_scenario
 
 #: Wall time the node spends stepping before it lets the executor take messages, s.
 _SLICE_S = 0.02
 #: Most IMU instants whose messages are published together, as fast as possible.
 _BURST = 16
+#: Most queued /wind/field rows taken in one callback (``runner.queued``).
+_WIND_BURST = 1000
 #: Default of ``odometry_every``: /vehicle/odom at every n-th IMU sample.
 ODOMETRY_EVERY = 4
 #: Default of ``gnss_rate_hz``: rate of /vehicle/gnss/fix, Hz.
@@ -179,7 +181,9 @@ class SimulatorNode(Node):
             DiagnosticArray, names.DIAGNOSTICS, qos.RELIABLE
         )
         if self.stream is not None:
-            self.create_subscription(WindField, names.WIND_FIELD, self._on_wind, qos.WIND_FIELD)
+            self.wind_sub = self.create_subscription(
+                WindField, names.WIND_FIELD, self._on_wind, qos.WIND_FIELD
+            )
 
         freqs, kinds, damping = self.sim.modal_truth()
         self.modes_pub.publish(
@@ -205,7 +209,14 @@ class SimulatorNode(Node):
         )
 
     # -- wind -------------------------------------------------------------------------------
-    def _on_wind(self, msg: WindField) -> None:
+    def _on_wind(self, first: WindField) -> None:
+        # The rows queued behind this one are taken here too, in order: one executor round
+        # per burst instead of one per row (each round also runs a stepping slice, which
+        # would otherwise use wind faster than it arrives).
+        for msg in queued(self.wind_sub, first, _WIND_BURST):
+            self._add_wind(msg)
+
+    def _add_wind(self, msg: WindField) -> None:
         stream = self.stream
         assert stream is not None
         t_ns, x, gust_map = conversions.wind_field_arrays(msg)
