@@ -12,7 +12,8 @@ At factor 0 the bag is checked against what the simulator published: the IMU sam
 the ``/clock`` ticks) are those of the offline :class:`CrossingSimulation` for the duration
 (its steps over the IMU decimation, plus the sample at t = 0), which must also be the N of
 the closing line; odometry and GNSS are every ``odometry_every``-th and ``gnss_every``-th of
-them (the simulator's defaults, which the launch does not override). ``python
+them (the simulator's defaults, which the launch does not override). The wind node's
+readings (anemometer, and the cloud every ``cloud_every``-th) must reach the last tick too. ``python
 benchmarks/bench_graph.py --repeat 3`` reports the best of three factor-0 runs (the machine
 is shared: timing is noisy), then each run's figures; it exits with status 1 if any run lost
 a message.
@@ -25,6 +26,7 @@ Fast DDS's defaults (3 s), point that variable at a profile file with no profile
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import re
 import subprocess
@@ -97,9 +99,11 @@ def _run(real_time_factor: float, duration_s: float, record: Path | None = None)
 
 
 def expected_counts(duration_s: float) -> dict[str, int]:
-    """Messages per vehicle topic that a ``duration_s`` run of the kph preset publishes."""
+    """Messages per vehicle and wind-reading topic that a ``duration_s`` run of the kph preset
+    publishes."""
     from vbi_ros import names
     from vbi_ros.nodes.simulator_node import GNSS_RATE_HZ, ODOMETRY_EVERY
+    from vbi_ros.nodes.wind_node import CLOUD_EVERY
 
     from sim_core import scenario as scenario_module
     from sim_core.vbi.simulate import CrossingSimulation
@@ -108,12 +112,18 @@ def expected_counts(duration_s: float) -> dict[str, int]:
     sim = CrossingSimulation(scenario, duration_s=duration_s)
     imu = sim.n_steps // sim.imu_every + 1  # the sample at t = 0, then one per IMU instant
     gnss_every = max(1, round(scenario.imu.rate_hz / GNSS_RATE_HZ))
+    end_s = sim.n_steps * sim.dt_s
+    readings = math.floor(end_s * scenario.wind.sample_rate_hz + 1e-9) + 1
     return {
         names.IMU: imu,
         names.CLOCK: imu,
         names.ODOMETRY: len(range(0, imu, ODOMETRY_EVERY)),
         names.GNSS_FIX: len(range(0, imu, gnss_every)),
         names.BRIDGE_MODES: 1,
+        # The wind node's readings, published when /clock reaches their stamps: every field
+        # step up to the last tick, and the cloud at every CLOUD_EVERY-th of them.
+        names.WIND_ANEMOMETER: readings,
+        names.WIND_FIELD_CLOUD: len(range(0, readings, CLOUD_EVERY)),
     }
 
 

@@ -61,13 +61,14 @@ LATCHED = QoSProfile(
 )
 
 # /clock: reliable so that every step reaches the nodes that pace on it (rosbag2's player and
-# Gazebo use a reliable, keep-last clock too), with a history deep enough that a recorder behind
-# by a few seconds of an as-fast-as-possible run still gets every tick. rclpy's time source
+# Gazebo use a reliable, keep-last clock too), with a history as deep as the IMU's, so that a
+# recorder behind by a few wall seconds of an as-fast-as-possible run still gets every tick (with
+# 1000, a run at factor 9 lost some 6 % of the ticks to a busy recorder). rclpy's time source
 # subscribes best effort with depth 1 (seen in the graph), which matches this offer: a node's
 # sim-time clock follows the newest tick and may skip some, which its timers tolerate.
 CLOCK = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=1000,
+    depth=10000,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )

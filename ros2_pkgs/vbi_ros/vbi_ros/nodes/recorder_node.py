@@ -34,7 +34,7 @@ from vbi_ros.bag import qos as bag_qos
 from vbi_ros.bag.errors import BagError
 from vbi_ros.bag.frames import TF_STATIC_TYPE, StaticTransform, tf_static_cdr
 from vbi_ros.bag.writer import BagWriter
-from vbi_ros.nodes.runner import queued, run_node, use_sim_time
+from vbi_ros.nodes.runner import queued, run_node, taken, use_sim_time
 from vbi_ros.parameters import ParameterError, declare_scenario
 
 DEFAULT_EXCLUDE = r"^/(rosout|parameter_events)$"
@@ -253,6 +253,16 @@ class RecorderNode(Node):
             return
         for message in queued(subscription, data, _BURST):
             self.writer.write(topic, now_ns, message)
+
+    def drain(self) -> None:
+        """On a stop request: write what was delivered but not yet taken, on every topic, at
+        the current receive time (the launcher stops the recorder last)."""
+        now_ns = self.get_clock().now().nanoseconds
+        for topic, subscription in self.subscriptions_by_topic.items():
+            for message in taken(subscription, 1_000_000):
+                if not self._tf_written:
+                    self._write_tf_static(now_ns)
+                self.writer.write(topic, now_ns, message)
 
     def _write_tf_static(self, t_ns: int) -> None:
         latched = bag_qos.QosProfile(depth=1, durability="transient_local")

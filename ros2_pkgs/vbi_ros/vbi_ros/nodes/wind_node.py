@@ -15,20 +15,26 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from collections import deque
 
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from vbi_interfaces.msg import WindField
 
 from sim_core.wind.field import SampledWindField, SpectralWindGenerator
 from vbi_ros import conversions, names, qos
-from vbi_ros.nodes.runner import queued, run_node, use_sim_time
+from vbi_ros.nodes.runner import queued, run_node, taken, use_sim_time
 from vbi_ros.parameters import declare_ranged, declare_scenario
 
+#: Default of ``cloud_every``: /wind/field/cloud at every n-th field step.
+CLOUD_EVERY = 10
+#: Longest wait at a stop for the subscribers' acknowledgements of the last messages, s.
+_DRAIN_ACK_S = 2.0
 #: Most queued /clock ticks taken in one callback (see :meth:`WindNode._on_clock`).
 _BURST = 1000
 
@@ -50,7 +56,12 @@ class WindNode(Node):
             600.0,
         )
         self.cloud_every = declare_ranged(
-            self, "cloud_every", 10, "publish /wind/field/cloud every n-th field step", 1, 100000
+            self,
+            "cloud_every",
+            CLOUD_EVERY,
+            "publish /wind/field/cloud every n-th field step",
+            1,
+            100000,
         )
         self.anemometer_x_m = self.declare_parameter(
             "anemometer_x_m",
@@ -64,11 +75,13 @@ class WindNode(Node):
         self.next_index = 0
         self.direction_rad = math.copysign(math.pi / 2, wind.direction_sign)
         self.field_pub = self.create_publisher(WindField, names.WIND_FIELD, qos.WIND_FIELD)
+        # Offered reliable, as the simulator's streams (qos.SENSOR_PUBLISHER): a best-effort
+        # viewer still matches, and the recorder gets every reading of a fast run.
         self.cloud_pub = self.create_publisher(
-            conversions.PointCloud2, names.WIND_FIELD_CLOUD, qos.SENSOR
+            conversions.PointCloud2, names.WIND_FIELD_CLOUD, qos.SENSOR_PUBLISHER
         )
         self.anemometer_pub = self.create_publisher(
-            Vector3Stamped, names.WIND_ANEMOMETER, qos.SENSOR
+            Vector3Stamped, names.WIND_ANEMOMETER, qos.SENSOR_PUBLISHER
         )
         self.clock_sub = self.create_subscription(Clock, names.CLOCK, self._on_clock, qos.CLOCK)
         self.get_logger().info(
@@ -88,6 +101,19 @@ class WindNode(Node):
             conversions.time_to_ns(tick.clock) for tick in queued(self.clock_sub, msg, _BURST)
         )
         self._publish_until(clock_ns)
+
+    def drain(self) -> None:
+        """On a stop request: the /clock ticks delivered but not yet taken, and the readings
+        up to the last of them (the simulator may run up to ``lookahead_s`` ahead of the
+        clock this node has taken, so at the end of a run these can be seconds of readings)."""
+        ticks = [conversions.time_to_ns(tick.clock) for tick in taken(self.clock_sub, 100_000)]
+        if ticks:
+            self._publish_until(max(ticks))
+        # Then until every reliable subscriber (the recorder) has them, as the simulator does.
+        deadline = time.monotonic() + _DRAIN_ACK_S
+        for publisher in (self.field_pub, self.anemometer_pub, self.cloud_pub):
+            left = max(deadline - time.monotonic(), 0.0)
+            publisher.wait_for_all_acked(Duration(seconds=left))
 
     def _row(self, index: int) -> tuple[int, np.ndarray]:
         t_s = index * self.generator.dt_s
