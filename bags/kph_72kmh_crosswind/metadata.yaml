@@ -190,7 +190,7 @@ rosbag2_bagfile_information:
       offered_qos_profiles:
       - history: unknown
         depth: 0
-        reliability: best_effort
+        reliability: reliable
         durability: volatile
         deadline:
           sec: 9223372036
@@ -234,7 +234,7 @@ rosbag2_bagfile_information:
       offered_qos_profiles:
       - history: unknown
         depth: 0
-        reliability: best_effort
+        reliability: reliable
         durability: volatile
         deadline:
           sec: 9223372036
