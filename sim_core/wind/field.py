@@ -51,13 +51,18 @@ so for every column m the sum over l is one inverse FFT of length M of the coeff
 ``q = p mod M`` and multiplied by the phase ``exp(i 2 pi m p / (N_s M))``. The cost is
 at most about N_s^2 / 2 FFTs of length M, i.e. O(N_s^2 N_f log N_f), instead of
 O(N_s^2 N_f N_t) for the direct double sum (:meth:`SpectralWindGenerator.direct_sum`, kept
-as the reference). Less for a window of K << M samples: all components share the factor
+as the reference). Less for blocks of K << M samples: all components share the factor
 (built once per column, one exponential per element), and the factor of row j decays with
 frequency as ``exp(-a (x_j - x_m))``, below ``exp(-41)`` (round-off, bound in
 ``_TRUNCATION_EXPONENT``) after ``L_j ~ 41 V0 / (lambda dn (x_j - x_m))`` lines; a row with
 ``L_j + K`` well below M is summed at the K samples only by the chirp-z transform (two FFTs
-of length about ``L_j + K``). For the KPH preset's crossing (52 points, K = 614, M = 12000)
-that leaves full FFTs to the rows j = m and m + 1 and cuts the cost about threefold.
+of length about ``L_j + K``; Rabiner, Schafer & Rader 1969, "The chirp z-transform
+algorithm", IEEE Trans. Audio Electroacoust. 17(2)). The field is evaluated in blocks of K =
+1024 samples aligned on multiples of K from sample 0 (``_BLOCK_SAMPLES``): which rows go
+through which sum depends on the block, not on the span a caller asks for, so every span
+gives the same samples bit for bit. For the KPH preset (52 points, M = 12000) that leaves
+full FFTs to the rows j = m and m + 1, and a crossing's block costs about a third of the full
+evaluation; a full period costs about twice as much as before.
 Consistency: ``dt`` and ``T`` fix ``M = T / dt``; the cut-off ``N_f dn`` must not
 exceed the Nyquist frequency ``M dn / 2``. When it equals it (the KPH preset: 10 Hz at
 20 Hz), the last column's top line sits at Nyquist, where a sampled cosine keeps only
