@@ -315,7 +315,7 @@ class BridgeSubsystem:
         zeros = np.zeros(self.n)
         self.state = BridgeState(zeros.copy(), zeros.copy(), zeros.copy(), zeros.copy())
         self._factor()
-        self._base: NDArray[np.float64] = np.zeros(self.n)
+        # u plus the increment of the step's fixed load alone (set by begin_step).
         self._start: NDArray[np.float64] = np.zeros(self.n)
 
     def _factor(self) -> None:
@@ -364,8 +364,7 @@ class BridgeSubsystem:
         s = self.state
         dt = self.dt_s
         rhs = load - s.restoring + self._mass @ (4.0 / dt * s.v + s.a) + self._damping @ s.v
-        self._base = self._solve(rhs)
-        self._start = s.u + self._base  # trial's fixed part
+        self._start = s.u + self._solve(rhs)
 
     def predict(self) -> NDArray[np.float64]:
         """Constant-acceleration predictor of u at the end of the step."""
