@@ -13,10 +13,10 @@ the ``/clock`` ticks) are those of the offline :class:`CrossingSimulation` for t
 (its steps over the IMU decimation, plus the sample at t = 0), which must also be the N of
 the closing line; odometry and GNSS are every ``odometry_every``-th and ``gnss_every``-th of
 them (the simulator's defaults, which the launch does not override). The wind node's
-readings (anemometer, and the cloud every ``cloud_every``-th) must reach the last tick too. ``python
-benchmarks/bench_graph.py --repeat 3`` reports the best of three factor-0 runs (the machine
-is shared: timing is noisy), then each run's figures; it exits with status 1 if any run lost
-a message.
+readings (anemometer, and the cloud every ``cloud_every``-th) must reach the last tick too.
+``python benchmarks/bench_graph.py --repeat 3`` reports the best of three factor-0 runs (the
+machine is shared: timing is noisy), then each run's figures; it exits with status 1 if any
+run lost a message.
 
 ``vbi launch`` gives the nodes its Fast DDS profile (``vbi_ros/dds/fastdds_local.xml``: a
 50 ms writer heartbeat) unless ``FASTRTPS_DEFAULT_PROFILES_FILE`` is set; to measure with
