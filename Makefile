@@ -44,6 +44,7 @@ $(IFACE_STAMP): $(SETUP_STAMP) $(IFACE_SRC)
 
 lint: setup
 	$(VENV)/bin/ruff check sim_core ros2_pkgs/vbi_ros tests benchmarks
+	$(VENV)/bin/ruff format --check sim_core ros2_pkgs/vbi_ros tests benchmarks
 	$(VENV)/bin/mypy
 
 test: setup lint

@@ -145,8 +145,11 @@ def cell_variances(
 ) -> FloatArray:
     """Integrals of :func:`spectrum` over the cells between consecutive ``edges_hz``.
 
-    Gauss-Legendre quadrature with ``nodes`` points per cell (the spectra are smooth on every
-    cell, so 8 nodes give about 1e-10 relative accuracy). Shape ``(len(edges_hz) - 1,)``.
+    Gauss-Legendre quadrature with ``nodes`` points per cell. The spectra are smooth on every
+    cell but steepest in the first ones, near 0 Hz. Against 128 nodes, 8 nodes are accurate
+    to 1e-15 (u) and 8e-10 (w, worst in the first cell) on the KPH preset's cells of
+    dn = 1/600 Hz, and to 1e-6 (u) and 1e-7 (w) on cells of 0.05 Hz. Shape
+    ``(len(edges_hz) - 1,)``.
     """
     edges = np.asarray(edges_hz, dtype=float)
     if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0.0) or edges[0] < 0.0:

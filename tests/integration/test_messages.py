@@ -24,7 +24,10 @@ def test_custom_messages_round_trip_between_processes(ros_env: dict[str, str]) -
     try:
         receiver = subprocess.run(
             [sys.executable, str(PEER), "receive", "30"],
-            env=ros_env, capture_output=True, text=True, timeout=60,
+            env=ros_env,
+            capture_output=True,
+            text=True,
+            timeout=60,
         )
     finally:
         _, pub_err = stop_process(publisher)
