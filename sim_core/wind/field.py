@@ -62,7 +62,8 @@ algorithm", IEEE Trans. Audio Electroacoust. 17(2)). The field is evaluated in b
 through which sum depends on the block, not on the span a caller asks for, so every span
 gives the same samples bit for bit. For the KPH preset (52 points, M = 12000) that leaves
 full FFTs to the rows j = m and m + 1, and a crossing's block costs about a third of the full
-evaluation; a full period costs about twice as much as before.
+evaluation; a full period (twelve blocks) costs three to four times as much as one
+full-FFT evaluation of the period, the method without blocks.
 Consistency: ``dt`` and ``T`` fix ``M = T / dt``; the cut-off ``N_f dn`` must not
 exceed the Nyquist frequency ``M dn / 2``. When it equals it (the KPH preset: 10 Hz at
 20 Hz), the last column's top line sits at Nyquist, where a sampled cosine keeps only
