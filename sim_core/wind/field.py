@@ -62,8 +62,9 @@ algorithm", IEEE Trans. Audio Electroacoust. 17(2)). The field is evaluated in b
 through which sum depends on the block, not on the span a caller asks for, so every span
 gives the same samples bit for bit. For the KPH preset (52 points, M = 12000) that leaves
 full FFTs to the rows j = m and m + 1, and a crossing's block costs about a third of the full
-evaluation; a full period (twelve blocks) costs three to four times as much as one
-full-FFT evaluation of the period, the method without blocks.
+evaluation. A span of several blocks shares the factors and the FFTs of length M (they do
+not depend on where a block starts), but not the chirp-z sums: a full period (twelve blocks)
+costs about twice as much as one full-FFT evaluation of it, the method without blocks.
 Consistency: ``dt`` and ``T`` fix ``M = T / dt``; the cut-off ``N_f dn`` must not
 exceed the Nyquist frequency ``M dn / 2``. When it equals it (the KPH preset: 10 Hz at
 20 Hz), the last column's top line sits at Nyquist, where a sampled cosine keeps only
@@ -139,6 +140,7 @@ offset of a few metres along the wind is neglected).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -695,72 +697,78 @@ class SpectralWindGenerator:
         size = _BLOCK_SAMPLES
         first_block = start_index // size
         last_block = (start_index + n_samples - 1) // size
-        parts = [
-            self._double_series(names, block * size, size)
-            for block in range(first_block, last_block + 1)
-        ]
-        joined = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=2)
+        starts = [block * size for block in range(first_block, last_block + 1)]
+        joined = self._double_series(names, starts, size)
         offset = start_index - first_block * size
         return joined[:, :, offset : offset + n_samples]
 
     def _double_series(
-        self, names: tuple[Component, ...], start_index: int, n_samples: int
+        self, names: tuple[Component, ...], starts: Sequence[int], n_samples: int
     ) -> FloatArray:
-        """Samples ``start_index ...`` of the double comb's components ``names``.
+        """Blocks of ``n_samples`` samples from each of ``starts``, of the double comb's
+        components ``names``, joined in time.
 
         The components share the frequencies and hence the factor: each column m's
         row-normalised factor is built once (:meth:`_scaled_exponential`), its column scale
         s_m folded into every component's coefficients. Each row's sum over l,
-        ``z_q = sum_l c_l exp(i 2 pi l q / M)``, is needed at the K requested samples
-        only, and the factor of row j >= m decays with frequency the faster the farther
-        x_j lies from x_m, to below ``exp(_TRUNCATION_EXPONENT)`` after some L_j lines.
-        Rows whose L_j + K - 1 is small enough are summed by the chirp-z transform
+        ``z_q = sum_l c_l exp(i 2 pi l q / M)``, is needed at a block's samples only, and
+        the factor of row j >= m decays with frequency the faster the farther x_j lies from
+        x_m, to below ``exp(_TRUNCATION_EXPONENT)`` after some L_j lines. Rows whose
+        L_j + K - 1 (K = ``n_samples``) is small enough are summed by the chirp-z transform
         (Bluestein: ``l k = (l^2 + k^2 - (k - l)^2) / 2`` turns the K sums into one
         convolution, two FFTs of a length P >= L_j + K - 1); the others, of all the
         components, go through one inverse FFT of length M (``norm="forward"``: the plain
-        sum), read at the requested samples. The chirp-z sums of a few rows each are
-        batched across the columns by FFT length.
+        sum), read at the blocks' samples. Which rows take which sum depends on K alone,
+        so every block is summed the same way wherever it starts; what does not depend on
+        the start (the factors, the FFTs of length M, the chirp kernels) is computed once
+        for all the blocks. The chirp-z sums of a few rows each are batched across the
+        columns by FFT length.
 
         Returns:
-            Shape (len(names), N, n_samples), rows sorted by x, m/s.
+            Shape (len(names), N, len(starts) * n_samples), rows sorted by x, m/s.
         """
         n_s, m_len, n_f = self.n_points, self.sample_count, self.n_frequencies
         tables = [self._coefficient_table(name) for name in names]
         count = len(tables)
-        if n_samples == 0:
+        if n_samples == 0 or not starts:
             return np.zeros((count, n_s, 0))
-        p = start_index + np.arange(n_samples, dtype=np.int64)
-        first = start_index % m_len
-        # Within one base period the FFT output is read as a slice, else gathered mod M.
-        window: slice | NDArray[np.int64] = (
-            slice(first, first + n_samples) if first + n_samples <= m_len else np.mod(p, m_len)
-        )
         full = n_s * m_len
+        steps = np.arange(n_samples, dtype=np.int64)
+        # Per block: its samples p, where they sit in the FFT output of length M (a slice
+        # within one base period, else gathered mod M), and its place in the result.
+        blocks = []
+        for b, start in enumerate(starts):
+            p = start + steps
+            first = start % m_len
+            window: slice | NDArray[np.int64] = (
+                slice(first, first + n_samples) if first + n_samples <= m_len else np.mod(p, m_len)
+            )
+            blocks.append((p, first, window, slice(b * n_samples, (b + 1) * n_samples)))
         # Chirp-z: rows up to this many lines beat the FFT of length M (two FFTs of P).
         fft_cost = m_len * math.log2(m_len)
         chirp_size = _chirp_size_limit(fft_cost, _CHIRP_COST_RATIO)
         chirp_lines = chirp_size - n_samples + 1
-        # The chirps exp(i pi (l^2 + 2 l q_0) / M) and exp(i pi k^2 / M), integers mod 2M.
+        # The chirps exp(i pi (l^2 + 2 l q_0) / M) (per block start q_0) and exp(i pi k^2 /
+        # M), integers mod 2M.
         lines = np.arange(min(max(chirp_lines, 0), n_f), dtype=np.int64)
-        chirp_in = np.exp((1j * np.pi / m_len) * np.mod(lines * (lines + 2 * first), 2 * m_len))
-        steps = np.arange(n_samples, dtype=np.int64)
         chirp_out = np.exp((1j * np.pi / m_len) * np.mod(steps * steps, 2 * m_len))
-        out = np.zeros((count, n_s, n_samples))
+        out = np.zeros((count, n_s, len(starts) * n_samples))
         # The lines l >= N_f stay zero; the FFT writes into its own buffer.
         spectra = np.zeros((count * n_s, m_len), dtype=np.complex128)
         series = np.empty_like(spectra)
         work = np.empty(n_s * n_f)
         scales = np.empty((n_s, n_f))
-        # Column m's phase exp(i 2 pi (m + 1) p / (N_s M)) at the requested samples.
-        rotations = np.empty((n_s, n_samples), dtype=np.complex128)
+        # Column m's phase exp(i 2 pi (m + 1) p / (N_s M)) at each block's samples.
+        rotations = np.empty((len(starts), n_s, n_samples), dtype=np.complex128)
         # Chirp-z batches of rows (column m, rows begin:end of it, lines), by FFT length.
         batches: dict[int, list[tuple[int, int, int, int]]] = {}
         for m in range(n_s):
             rows = n_s - m
             scales[m] = self._decay_and_scale(m)[1]
-            angle = (2.0 * np.pi / full) * np.mod((m + 1) * p, full)
-            np.cos(angle, out=rotations[m].real)
-            np.sin(angle, out=rotations[m].imag)
+            for b, (p, _, _, _) in enumerate(blocks):
+                angle = (2.0 * np.pi / full) * np.mod((m + 1) * p, full)
+                np.cos(angle, out=rotations[b, m].real)
+                np.sin(angle, out=rotations[b, m].imag)
             # Row j's factor exp(log r_j - a_ml (x_j - x_m)) (r_j: the row scale) stays
             # below the truncation beyond its first needed[j] lines.
             needed = self._needed_lines(m, self._log_row_scale_max[m:])
@@ -777,17 +785,24 @@ class SpectralWindGenerator:
             factor = self._scaled_exponential(
                 m, slice(0, split), out=work[: split * n_f].reshape(split, n_f)
             )
-            block = spectra[: count * split]
+            spectrum_rows = spectra[: count * split]
             for c, table in enumerate(tables):
                 np.multiply(
                     factor,
                     (scales[m] * table[m])[None, :],
-                    out=block[c * split : (c + 1) * split, :n_f],
+                    out=spectrum_rows[c * split : (c + 1) * split, :n_f],
                 )
-            values = np.fft.ifft(block, axis=1, norm="forward", out=series[: count * split])
-            picked = values[:, window].reshape(count, split, n_samples)
-            out[:, m : m + split] += (picked * rotations[m]).real
+            values = np.fft.ifft(
+                spectrum_rows, axis=1, norm="forward", out=series[: count * split]
+            )
+            for b, (_, _, window, place) in enumerate(blocks):
+                picked = values[:, window].reshape(count, split, n_samples)
+                out[:, m : m + split, place] += (picked * rotations[b, m]).real
         # The chirp-z rows, batched across the columns by FFT length.
+        chirps_in = [
+            np.exp((1j * np.pi / m_len) * np.mod(lines * (lines + 2 * first), 2 * m_len))
+            for _, first, _, _ in blocks
+        ]
         capacity = count * _CHIRP_ROWS * _CHIRP_BATCH
         padded = np.empty(capacity * scipy.fft.next_fast_len(chirp_size), dtype=np.complex128)
         transform = np.empty_like(padded)
@@ -797,32 +812,41 @@ class SpectralWindGenerator:
                 chosen = tasks[group : group + _CHIRP_BATCH]
                 n_rows = count * sum(end - begin for _, begin, end, _ in chosen)
                 data = padded[: n_rows * length].reshape(n_rows, length)
-                data[:] = 0.0
-                base = 0
+                # The factors (in the work buffer), the same for every block.
+                factors = []
+                used = 0
                 for m, begin, end, width in chosen:
                     size = end - begin
-                    factor = self._scaled_exponential(
-                        m, slice(begin, end), width, out=work[: size * width].reshape(size, width)
+                    buffer = work[used : used + size * width].reshape(size, width)
+                    factors.append(self._scaled_exponential(m, slice(begin, end), width, buffer))
+                    used += size * width
+                for b, (_, _, _, place) in enumerate(blocks):
+                    chirp_in = chirps_in[b]
+                    data[:] = 0.0
+                    base = 0
+                    for (m, begin, end, width), factor in zip(chosen, factors, strict=True):
+                        size = end - begin
+                        for c, table in enumerate(tables):
+                            weight = scales[m, :width] * table[m, :width] * chirp_in[:width]
+                            row = base + c * size
+                            np.multiply(
+                                factor, weight[None, :], out=data[row : row + size, :width]
+                            )
+                        base += count * size
+                    transformed = np.fft.fft(
+                        data, axis=1, out=transform[: n_rows * length].reshape(data.shape)
                     )
-                    for c, table in enumerate(tables):
-                        weight = scales[m, :width] * table[m, :width] * chirp_in[:width]
-                        row = base + c * size
-                        np.multiply(factor, weight[None, :], out=data[row : row + size, :width])
-                    base += count * size
-                transformed = np.fft.fft(
-                    data, axis=1, out=transform[: n_rows * length].reshape(data.shape)
-                )
-                transformed *= kernel[None, :]
-                np.fft.ifft(transformed, axis=1, norm="forward", out=data)
-                base = 0
-                for m, begin, end, _ in chosen:
-                    size = end - begin
-                    picked = data[base : base + count * size, :n_samples]
-                    phase = chirp_out * rotations[m]
-                    out[:, m + begin : m + end] += (
-                        picked.reshape(count, size, n_samples) * phase
-                    ).real
-                    base += count * size
+                    transformed *= kernel[None, :]
+                    np.fft.ifft(transformed, axis=1, norm="forward", out=data)
+                    base = 0
+                    for m, begin, end, _ in chosen:
+                        size = end - begin
+                        picked = data[base : base + count * size, :n_samples]
+                        phase = chirp_out * rotations[b, m]
+                        out[:, m + begin : m + end, place] += (
+                            picked.reshape(count, size, n_samples) * phase
+                        ).real
+                        base += count * size
         return out
 
     def direct_sum(self, name: Component, t_s: ArrayLike) -> FloatArray:
