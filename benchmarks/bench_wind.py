@@ -12,8 +12,8 @@ it, so it is timed from a fresh generator (setup included). The accuracy figures
 over ``SEEDS`` seeds for each comb. Last, the KPH preset's wind (52 stations) as a
 crossing uses it: a fresh generator and ``generate`` over the crossing's span
 (``CROSSING_SPAN_S``, the 614 samples that ``sim_core.vbi.simulate`` asks for a 30.6 s
-crossing), where the double comb evaluates only those samples. Prints figures only (no
-assertions on time).
+crossing), which the double comb evaluates as one aligned block of 1024 samples. Prints
+figures only (no assertions on time).
 """
 
 from __future__ import annotations
