@@ -369,6 +369,21 @@ def test_sample_is_bilinear_clamped_in_space_and_strict_in_time() -> None:
         )
 
 
+def _assert_acceptance(fields: list[SampledWindField], config: WindConfig) -> None:
+    """The acceptance statistics over the seeds' fields: u over all of them, w over the first
+    8 (variance within 5 %, PSD bands within 20 % from below 0.013 Hz to above 1.5 Hz,
+    coherence within 0.1)."""
+    u_check = check_field(fields, config, "u")
+    assert abs(u_check.variance_error) < 0.05
+    assert np.max(np.abs(u_check.psd_errors)) < 0.20
+    assert u_check.band_centres_hz[0] < 0.013 and u_check.band_centres_hz[-1] > 1.5
+    assert np.max(np.abs(u_check.coherence_errors)) < 0.1
+    w_check = check_field(fields[:8], config, "w")
+    assert abs(w_check.variance_error) < 0.05
+    assert np.max(np.abs(w_check.psd_errors)) < 0.20
+    assert np.max(np.abs(w_check.coherence_errors)) < 0.1
+
+
 @pytest.mark.slow
 def test_acceptance_variance_psd_coherence() -> None:
     """600 s at 20 Hz on 50 points; statistics averaged over seeds (and station pairs)."""
@@ -387,15 +402,7 @@ def test_acceptance_variance_psd_coherence() -> None:
                 mean_speed_mps=20.0,
             )
         )
-    u_check = check_field(fields, ACCEPTANCE, "u")
-    assert abs(u_check.variance_error) < 0.05
-    assert np.max(np.abs(u_check.psd_errors)) < 0.20
-    assert u_check.band_centres_hz[0] < 0.013 and u_check.band_centres_hz[-1] > 1.5
-    assert np.max(np.abs(u_check.coherence_errors)) < 0.1
-    w_check = check_field(fields[:8], ACCEPTANCE, "w")
-    assert abs(w_check.variance_error) < 0.05
-    assert np.max(np.abs(w_check.psd_errors)) < 0.20
-    assert np.max(np.abs(w_check.coherence_errors)) < 0.1
+    _assert_acceptance(fields, ACCEPTANCE)
 
 
 @pytest.mark.slow
@@ -405,12 +412,4 @@ def test_acceptance_variance_psd_coherence_single_indexed() -> None:
     for seed in range(16):
         generator = SpectralWindGenerator(ACCEPTANCE_SINGLE, np.random.default_rng(seed))
         fields.append(generator.generate(0.0, 600.0))
-    u_check = check_field(fields, ACCEPTANCE_SINGLE, "u")
-    assert abs(u_check.variance_error) < 0.05
-    assert np.max(np.abs(u_check.psd_errors)) < 0.20
-    assert u_check.band_centres_hz[0] < 0.013 and u_check.band_centres_hz[-1] > 1.5
-    assert np.max(np.abs(u_check.coherence_errors)) < 0.1
-    w_check = check_field(fields[:8], ACCEPTANCE_SINGLE, "w")
-    assert abs(w_check.variance_error) < 0.05
-    assert np.max(np.abs(w_check.psd_errors)) < 0.20
-    assert np.max(np.abs(w_check.coherence_errors)) < 0.1
+    _assert_acceptance(fields, ACCEPTANCE_SINGLE)
