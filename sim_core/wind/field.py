@@ -724,14 +724,17 @@ class SpectralWindGenerator:
         for all the blocks. The chirp-z sums of a few rows each are batched across the
         columns by FFT length.
 
+        Args:
+            names: the components.
+            starts: the blocks' first sample indices (one at least).
+            n_samples: samples per block (>= 1).
+
         Returns:
             Shape (len(names), N, len(starts) * n_samples), rows sorted by x, m/s.
         """
         n_s, m_len, n_f = self.n_points, self.sample_count, self.n_frequencies
         tables = [self._coefficient_table(name) for name in names]
         count = len(tables)
-        if n_samples == 0 or not starts:
-            return np.zeros((count, n_s, 0))
         full = n_s * m_len
         steps = np.arange(n_samples, dtype=np.int64)
         # Per block: its samples p, where they sit in the FFT output of length M (a slice
