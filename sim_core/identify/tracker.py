@@ -58,9 +58,16 @@ from sim_core.identify.confidence import assess_peaks
 from sim_core.identify.errors import IdentifyError
 from sim_core.identify.spectrum import Spectrum, amplitude_spectrum, find_peaks_in_band
 from sim_core.identify.vehicle_removal import LateralContactModel, recover_lateral_contact
+from sim_core.identify.vertical_contact import (
+    VerticalContactModel,
+    VerticalRecoveryConfig,
+    recover_vertical_contact,
+)
 
 NS_PER_S = 1_000_000_000
 CHANNEL_AXIS = {"lateral": 1, "vertical": 2}
+#: Window of one periodogram for the vertical channel (``EstimatorConfig.vertical``), s.
+VERTICAL_SEGMENT_S = 12.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -103,8 +110,13 @@ class EstimatorConfig(ConfigBase):
     )
     remove_vehicle: bool = param(
         True,
-        doc="lateral channel, method welch: analyse the contact-point response (the car's "
-        "own sway and roll removed through its model)",
+        doc="method welch: analyse the contact-point response (the car's own sway and roll, "
+        "or bounce and pitch, removed through its model)",
+    )
+    cancel_roughness: bool = param(
+        True,
+        doc="vertical channel with remove_vehicle: cancel the road profile with the two "
+        "axles (the car's speed from the odometry)",
     )
 
     def check(self) -> None:
@@ -121,8 +133,22 @@ class EstimatorConfig(ConfigBase):
 
     @property
     def removes_vehicle(self) -> bool:
-        """The contact-point response is analysed (welch, lateral, remove_vehicle)."""
-        return self.method == "welch" and self.channel == "lateral" and self.remove_vehicle
+        """The contact-point response is analysed (method welch and remove_vehicle)."""
+        return self.method == "welch" and self.remove_vehicle
+
+    @classmethod
+    def vertical(cls, **overrides: Any) -> EstimatorConfig:
+        """Settings for the vertical channel: band 0.2-1.2 Hz (the first vertical modes of
+        a long-span deck lie below the lateral default's 0.3 Hz) and ``VERTICAL_SEGMENT_S``
+        windows (the lowest mode needs the finer resolution); ``overrides`` win."""
+        values: dict[str, Any] = {
+            "channel": "vertical",
+            "band_low_hz": 0.2,
+            "band_high_hz": 1.2,
+            "segment_s": VERTICAL_SEGMENT_S,
+        }
+        values.update(overrides)
+        return cls(**values)
 
     def averaging(self) -> AveragingConfig:
         """The Welch settings of method welch."""
@@ -183,6 +209,7 @@ class _Pass:
     t_ns: list[int] = field(default_factory=list)
     value: list[float] = field(default_factory=list)
     gyro: list[tuple[float, float]] = field(default_factory=list)
+    x_m: list[float] = field(default_factory=list)
     last_hop_ns: int | None = None
 
 
@@ -193,20 +220,29 @@ class OnlineEstimator:
     """
 
     def __init__(
-        self, config: EstimatorConfig, vehicle: LateralContactModel | None = None
+        self,
+        config: EstimatorConfig,
+        vehicle: LateralContactModel | VerticalContactModel | None = None,
     ) -> None:
         """Args:
             config: the settings.
-            vehicle: the test car's sway equation and IMU mount, needed when
-                ``config.removes_vehicle`` (see :meth:`for_scenario`).
+            vehicle: the test car's sway equation (lateral channel) or bounce and pitch
+                rows (vertical channel) and IMU mount, needed when ``config.removes_vehicle``
+                (see :meth:`for_scenario`).
 
         Raises:
-            IdentifyError: the vehicle is needed but not given.
+            IdentifyError: the vehicle is needed but not given, or is not the channel's.
         """
         if config.removes_vehicle and vehicle is None:
             raise IdentifyError(
                 "remove_vehicle needs the test car's model: build the estimator with "
                 "OnlineEstimator.for_scenario(config, scenario), or set remove_vehicle false"
+            )
+        wanted = _CONTACT_MODEL[config.channel]
+        if config.removes_vehicle and not isinstance(vehicle, wanted):
+            raise IdentifyError(
+                f"the {config.channel} channel needs a {wanted.__name__}, not "
+                f"{type(vehicle).__name__}"
             )
         self.config = config
         self.vehicle = vehicle if config.removes_vehicle else None
@@ -218,8 +254,9 @@ class OnlineEstimator:
     def for_scenario(cls, config: EstimatorConfig, scenario: Any) -> OnlineEstimator:
         """An estimator that knows ``scenario``'s test car and IMU mount (for
         ``remove_vehicle``; the model is taken only when the config uses it)."""
-        vehicle = LateralContactModel.from_scenario(scenario) if config.removes_vehicle else None
-        return cls(config, vehicle)
+        if not config.removes_vehicle:
+            return cls(config, None)
+        return cls(config, _CONTACT_MODEL[config.channel].from_scenario(scenario))
 
     def reset(self) -> None:
         """Forget all samples and estimates (also done on a jump back in time)."""
@@ -299,6 +336,7 @@ class OnlineEstimator:
                 self._pass.t_ns.append(t_ns)
                 self._pass.value.append(value)
                 self._pass.gyro.append(gyro)
+                self._pass.x_m.append(x)
                 estimate = self._maybe_hop(t_ns)
                 if estimate is not None:
                     out.append(estimate)
@@ -362,9 +400,19 @@ class OnlineEstimator:
         x = np.asarray(self._pass.value, dtype=np.float64)
         spacing_s = float(np.median(np.diff(t))) / NS_PER_S
         rate_hz = 1.0 / spacing_s
-        if self.vehicle is not None:
+        if isinstance(self.vehicle, LateralContactModel):
             gyro = np.asarray(self._pass.gyro, dtype=np.float64)
             x = recover_lateral_contact(x, gyro, rate_hz, self.vehicle).acceleration_mps2
+        elif isinstance(self.vehicle, VerticalContactModel):
+            gyro = np.asarray(self._pass.gyro, dtype=np.float64)
+            x = recover_vertical_contact(
+                x,
+                gyro,
+                rate_hz,
+                self.vehicle,
+                speed_mps=self._speed_mps(t),
+                config=VerticalRecoveryConfig(cancel_roughness=cfg.cancel_roughness),
+            ).deck_acceleration_mps2
         averaging = self._averaging
         if averaging.band_high_hz > 0.5 * rate_hz:
             averaging = averaging.replace(band_high_hz=0.5 * rate_hz)
@@ -408,6 +456,13 @@ class OnlineEstimator:
             passes_combined=combined.n_passes,
         )
 
+    def _speed_mps(self, t: NDArray[np.int64]) -> float | None:
+        """The car's mean speed over the pass so far (least squares on its stations), m/s;
+        None if it did not move."""
+        x = np.asarray(self._pass.x_m, dtype=np.float64)
+        slope = float(np.polyfit((t - t[0]) / NS_PER_S, x - x[0], 1)[0])
+        return abs(slope) if abs(slope) > 0.0 else None
+
     def _describe(
         self, spectrum: Spectrum, band: tuple[float, float], f_hz: float, amplitude: float
     ) -> PeakResult:
@@ -428,6 +483,13 @@ class OnlineEstimator:
             confidence=confidence,
             confirmed=stable and confidence >= self.config.confirm_confidence,
         )
+
+
+#: The contact model each channel's vehicle removal needs.
+_CONTACT_MODEL: dict[str, type[LateralContactModel] | type[VerticalContactModel]] = {
+    "lateral": LateralContactModel,
+    "vertical": VerticalContactModel,
+}
 
 
 def _prominence(spectrum: Spectrum, f_hz: float) -> float:

@@ -90,7 +90,12 @@ def test_vertical_channel_and_no_estimate_off_the_bridge() -> None:
     t_ns, force, odom_t, odom_x = crossing()
     estimates = run(
         OnlineEstimator(
-            EstimatorConfig(channel="vertical", bridge_start_m=5000.0, bridge_end_m=6000.0)
+            EstimatorConfig(
+                channel="vertical",
+                remove_vehicle=False,
+                bridge_start_m=5000.0,
+                bridge_end_m=6000.0,
+            )
         ),
         imu_first=True,
         data=(t_ns, force, odom_t, odom_x),
@@ -160,8 +165,10 @@ def test_vehicle_removal_needs_the_car_and_its_gyro() -> None:
     assert estimator.vehicle is not None
     with pytest.raises(IdentifyError, match="angular velocity"):
         estimator.add_imu(0, np.array([0.0, 0.0, 9.81]))
-    # Vertical channel or method window: no model needed.
-    assert OnlineEstimator(EstimatorConfig(channel="vertical")).vehicle is None
+    # The vertical channel needs it too (its bounce and pitch); method window does not.
+    with pytest.raises(IdentifyError, match="for_scenario"):
+        OnlineEstimator(EstimatorConfig.vertical())
+    assert OnlineEstimator(EstimatorConfig.vertical(remove_vehicle=False)).vehicle is None
     assert OnlineEstimator(WINDOW).vehicle is None
 
 
