@@ -26,9 +26,18 @@ median and the 84th percentile of the error over the seeds and the share within 
 acceptance of issue #8 (median below 1.5 % with one pass and 0.5 % with five, for L1 and
 L2) is printed as met or not, from these numbers.
 
+``--channel vertical`` (or both: ``--channel lateral vertical``, from the same runs) scores
+the first two **vertical** modes V1, V2 from the IMU's vertical channel instead, in
+0.2-0.65 Hz (below the pylon and torsional modes at 0.70-0.74 Hz, which dominate that
+channel at the lane's eccentricity): ``estimator`` is ``EstimatorConfig.vertical`` (axle
+contact-point response with the road profile cancelled by the two axles,
+:mod:`sim_core.identify.vertical_contact`), ``no-cancel`` the same without the cancellation,
+``paper`` one FFT of the raw vertical channel, ``SSI-cov`` pyOMA2 on the cancelled stream.
+
 Run: ``python benchmarks/bench_estimator_quality.py [--seeds 10] [--passes 5]
-[--speeds-kmh 72 ...] [--wind-mps 20 ...] [--figure PATH] [--jobs 2]``. Each 5-pass run
-simulates about 4 minutes (20-60 s of wall time on one core).
+[--speeds-kmh 72 ...] [--wind-mps 20 ...] [--channel lateral vertical] [--road-class A]
+[--figure PATH] [--jobs 2]``. Each 5-pass run simulates about 4 minutes (20-60 s of wall
+time on one core).
 """
 
 from __future__ import annotations
@@ -46,6 +55,7 @@ from collections.abc import Sequence  # noqa: E402
 from concurrent.futures import ProcessPoolExecutor  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
@@ -55,40 +65,75 @@ from sim_core.identify.vehicle_removal import (  # noqa: E402
     LateralContactModel,
     recover_lateral_contact,
 )
+from sim_core.identify.vertical_contact import (  # noqa: E402
+    VerticalContactModel,
+    recover_vertical_contact,
+)
 from sim_core.scenario import Scenario, preset  # noqa: E402
 from sim_core.vbi.simulate import estimate_crossing, run_crossing  # noqa: E402
 
-BAND_HZ = (0.3, 2.0)
 HIT_FRACTION = 0.03
 SSI_RATE_HZ = 20.0
 SSI_BLOCK_ROWS = 80
 SSI_MAX_ORDER = 60
 TARGETS = {1: 0.015, 5: 0.005}  # issue #8: median error with one and with five passes
-METHODS = ("estimator", "paper", "SSI-cov")
+CHANNELS = ("lateral", "vertical")
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """What is scored on one IMU channel: the modes, the band, the methods."""
+
+    kind: str  # modal kind of the two scored modes
+    label: str  # "L" or "V"
+    band_hz: tuple[float, float]
+    methods: tuple[str, ...]
+    targets: bool  # issue #8's acceptance applies
+
+
+SPECS = {
+    "lateral": ChannelSpec("lateral", "L", (0.3, 2.0), ("estimator", "paper", "SSI-cov"), True),
+    "vertical": ChannelSpec(
+        "vertical", "V", (0.2, 0.65), ("estimator", "no-cancel", "paper", "SSI-cov"), False
+    ),
+}
 
 
 @dataclass(frozen=True)
 class Run:
-    """The estimates of one run: method -> (after pass 1, after pass N), each two freqs."""
+    """The estimates of one run, per channel: method -> (after pass 1, after pass N), each
+    two frequencies; and the channel's two modes."""
 
     speed_kmh: float
     wind_mps: float
     seed: int
-    modes_hz: tuple[float, float]
-    estimates: dict[str, tuple[list[float], list[float]]]
+    modes_hz: dict[str, tuple[float, float]]
+    estimates: dict[str, dict[str, tuple[list[float], list[float]]]]
     wall_s: float
 
 
 def scenario_for(
-    seed: int, speed_kmh: float, wind_mps: float | None, passes: int, gap_s: float
+    seed: int,
+    speed_kmh: float,
+    wind_mps: float | None,
+    passes: int,
+    gap_s: float,
+    road_class: str | None = None,
 ) -> Scenario:
-    """The KPH preset with the run's seed, car speed, wind speed and passes."""
+    """The KPH preset with the run's seed, car speed, wind speed, passes and road class."""
     base = preset("kph")
     car = base.test_car.replace(
         speed_mps=speed_kmh / 3.6, passes=passes, return_passes=True, pass_gap_s=gap_s
     )
     wind = base.wind if wind_mps is None else base.wind.replace(mean_speed_mps=wind_mps)
-    return base.replace(seed=seed, test_car=car, wind=wind)
+    road = base.road if road_class is None else base.road.replace(roughness_class=road_class)
+    return base.replace(seed=seed, test_car=car, wind=wind, road=road)
+
+
+def channel_config(channel: str, deck_length_m: float) -> EstimatorConfig:
+    """The estimator's defaults for the channel (``EstimatorConfig.for_channel``, the
+    vertical band being the one scored here), over the run's deck."""
+    return EstimatorConfig.for_channel(channel, bridge_end_m=deck_length_m)
 
 
 def _finals(estimates: list[Estimate], passes: int) -> tuple[list[float], list[float]]:
@@ -112,7 +157,9 @@ def _ssi_available() -> bool:
     return True
 
 
-def ssi_poles(signal: NDArray[np.float64], rate_hz: float) -> NDArray[np.float64]:
+def ssi_poles(
+    signal: NDArray[np.float64], rate_hz: float, band_hz: tuple[float, float]
+) -> NDArray[np.float64]:
     """Frequencies of the stable SSI-cov poles in the band, Hz (any order)."""
     import warnings
 
@@ -143,7 +190,7 @@ def ssi_poles(signal: NDArray[np.float64], rate_hz: float) -> NDArray[np.float64
         return np.zeros(0)
     fn = np.asarray(result.Fn_poles, dtype=np.float64)
     stable = np.asarray(result.Lab) == 1
-    return fn[stable & np.isfinite(fn) & (fn >= BAND_HZ[0]) & (fn <= BAND_HZ[1])]
+    return fn[stable & np.isfinite(fn) & (fn >= band_hz[0]) & (fn <= band_hz[1])]
 
 
 def ssi_estimates(poles_hz: NDArray[np.float64]) -> list[float]:
@@ -156,35 +203,36 @@ def ssi_estimates(poles_hz: NDArray[np.float64]) -> list[float]:
     return sorted(float(np.median(c)) for c in clusters[:2])
 
 
-def one_run(args: tuple[int, float, float | None, int, float, bool]) -> Run:
-    """Simulate one run and apply every method to it."""
-    seed, speed_kmh, wind_mps, passes, gap_s, with_ssi = args
+def one_run(
+    args: tuple[int, float, float | None, int, float, bool, tuple[str, ...], str | None],
+) -> Run:
+    """Simulate one run and apply every method of every channel to it."""
+    seed, speed_kmh, wind_mps, passes, gap_s, with_ssi, channels, road_class = args
     start = time.perf_counter()
-    scenario = scenario_for(seed, speed_kmh, wind_mps, passes, gap_s)
+    scenario = scenario_for(seed, speed_kmh, wind_mps, passes, gap_s, road_class)
     result = run_crossing(scenario)
     kinds = np.array(result.modal_kinds)
-    lateral = result.modal_frequencies_hz[kinds == "lateral"]
-    modes = (float(lateral[0]), float(lateral[1]))
-    deck = result.deck_length_m
-    estimates: dict[str, tuple[list[float], list[float]]] = {}
-    config = EstimatorConfig(bridge_end_m=deck)
-    estimates["estimator"] = _finals(estimate_crossing(result, scenario, config), passes)
-    paper = config.replace(method="window")
-    estimates["paper"] = _finals(estimate_crossing(result, scenario, paper), passes)
-    if with_ssi:
-        car = LateralContactModel.from_scenario(scenario)
-        rate = 1.0 / float(np.median(np.diff(result.t_s)))
-        poles = []
-        for p in range(passes):
-            on = result.on_bridge & (result.pass_index == p)
-            contact = recover_lateral_contact(
-                result.imu_specific_force_mps2[on, 1],
-                result.imu_angular_velocity_rps[on],
-                rate,
-                car,
-            ).acceleration_mps2
-            poles.append(ssi_poles(contact, rate))
-        estimates["SSI-cov"] = (ssi_estimates(poles[0]), ssi_estimates(np.concatenate(poles)))
+    rate = 1.0 / float(np.median(np.diff(result.t_s)))
+    modes: dict[str, tuple[float, float]] = {}
+    estimates: dict[str, dict[str, tuple[list[float], list[float]]]] = {}
+    for channel in channels:
+        spec = SPECS[channel]
+        of_kind = result.modal_frequencies_hz[kinds == spec.kind]
+        modes[channel] = (float(of_kind[0]), float(of_kind[1]))
+        config = channel_config(channel, result.deck_length_m)
+        found = {"estimator": _finals(estimate_crossing(result, scenario, config), passes)}
+        if "no-cancel" in spec.methods:
+            plain = config.replace(cancel_roughness=False)
+            found["no-cancel"] = _finals(estimate_crossing(result, scenario, plain), passes)
+        paper = config.replace(method="window")
+        found["paper"] = _finals(estimate_crossing(result, scenario, paper), passes)
+        if with_ssi:
+            poles = [
+                ssi_poles(_contact(result, scenario, channel, p, rate), rate, spec.band_hz)
+                for p in range(passes)
+            ]
+            found["SSI-cov"] = (ssi_estimates(poles[0]), ssi_estimates(np.concatenate(poles)))
+        estimates[channel] = found
     return Run(
         speed_kmh,
         wind_mps or scenario.wind.mean_speed_mps,
@@ -195,48 +243,79 @@ def one_run(args: tuple[int, float, float | None, int, float, bool]) -> Run:
     )
 
 
-def errors(runs: Sequence[Run], method: str, which: int, mode: int) -> NDArray[np.float64]:
-    """|relative error| of the estimate nearest to mode ``mode`` (0 or 1), per run; inf
-    where the method gave nothing. ``which``: 0 after the first pass, 1 after the last."""
+def _contact(
+    result: Any, scenario: Scenario, channel: str, pass_index: int, rate_hz: float
+) -> NDArray[np.float64]:
+    """One pass's on-bridge stream with the car removed, as the estimator analyses it (for
+    SSI-cov): the lateral contact response, or the vertical one with the road cancelled."""
+    on = result.on_bridge & (result.pass_index == pass_index)
+    gyro = result.imu_angular_velocity_rps[on]
+    if channel == "lateral":
+        return recover_lateral_contact(
+            result.imu_specific_force_mps2[on, 1],
+            gyro,
+            rate_hz,
+            LateralContactModel.from_scenario(scenario),
+        ).acceleration_mps2
+    return recover_vertical_contact(
+        result.imu_specific_force_mps2[on, 2],
+        gyro,
+        rate_hz,
+        VerticalContactModel.from_scenario(scenario),
+        speed_mps=scenario.test_car.speed_mps,
+    ).deck_acceleration_mps2
+
+
+def errors(
+    runs: Sequence[Run], channel: str, method: str, which: int, mode: int
+) -> NDArray[np.float64]:
+    """|relative error| of the estimate nearest to mode ``mode`` (0 or 1) of ``channel``,
+    per run; inf where the method gave nothing. ``which``: 0 after the first pass, 1 after
+    the last."""
     out = []
     for run in runs:
-        found = np.asarray(run.estimates[method][which], dtype=np.float64)
-        truth = run.modes_hz[mode]
+        found = np.asarray(run.estimates[channel][method][which], dtype=np.float64)
+        truth = run.modes_hz[channel][mode]
         out.append(float(np.min(np.abs(found - truth)) / truth) if found.size else np.inf)
     return np.asarray(out)
 
 
-def report(runs: Sequence[Run], passes: int) -> list[str]:
-    """The table of one (speed, wind) group and the acceptance lines; returns the lines."""
+def report(runs: Sequence[Run], passes: int, channel: str, road_class: str) -> list[str]:
+    """The table of one (speed, wind) group on one channel and the acceptance lines."""
     first = runs[0]
+    spec = SPECS[channel]
+    m1, m2 = first.modes_hz[channel]
     lines = [
-        f"\nKPH, {first.speed_kmh:g} km/h, wind {first.wind_mps:g} m/s, {len(runs)} seeds "
-        f"({', '.join(str(r.seed) for r in runs)}), {passes} passes; modes L1 = "
-        f"{first.modes_hz[0]:.4f} Hz, L2 = {first.modes_hz[1]:.4f} Hz; error = |f - f_mode| "
-        "/ f_mode of the nearest estimate"
+        f"\nKPH, {first.speed_kmh:g} km/h, wind {first.wind_mps:g} m/s, road class "
+        f"{road_class}, {channel} channel, {len(runs)} seeds "
+        f"({', '.join(str(r.seed) for r in runs)}), {passes} passes; modes {spec.label}1 = "
+        f"{m1:.4f} Hz, {spec.label}2 = {m2:.4f} Hz; error = |f - f_mode| / f_mode of the "
+        f"nearest of two estimates in {spec.band_hz[0]:g}-{spec.band_hz[1]:g} Hz"
     ]
     head = f"{'method':10s} {'passes':>6s} |" + "".join(
-        f" L{j + 1} median    p84   <3% |" for j in range(2)
+        f" {spec.label}{j + 1} median    p84   <3% |" for j in range(2)
     )
     lines += [head, "-" * len(head)]
-    methods = [m for m in METHODS if m in first.estimates]
+    methods = [m for m in spec.methods if m in first.estimates[channel]]
     for method in methods:
         for which, count in ((0, 1), (1, passes)):
             row = f"{method:10s} {count:6d} |"
             for mode in range(2):
-                e = errors(runs, method, which, mode)
+                e = errors(runs, channel, method, which, mode)
                 finite = e[np.isfinite(e)]
                 median = float(np.median(e))
                 p84 = float(np.percentile(finite, 84)) if finite.size else float("inf")
                 hits = 100 * np.mean(e < HIT_FRACTION)
                 row += f" {100 * median:8.2f}% {100 * p84:6.2f}% {hits:4.0f}% |"
             lines.append(row)
+    if not spec.targets:
+        return lines
     for count, target in TARGETS.items():
         which = 0 if count == 1 else 1
         if count != 1 and count != passes:
             continue
         for mode in range(2):
-            median = float(np.median(errors(runs, "estimator", which, mode)))
+            median = float(np.median(errors(runs, channel, "estimator", which, mode)))
             verdict = "met" if median < target else "NOT met"
             lines.append(
                 f"  acceptance (issue #8): L{mode + 1}, {count} pass(es): median "
@@ -245,20 +324,21 @@ def report(runs: Sequence[Run], passes: int) -> list[str]:
     return lines
 
 
-def figure(runs: Sequence[Run], passes: int, path: Path) -> None:
+def figure(runs: Sequence[Run], passes: int, channel: str, path: Path) -> None:
     """Error distributions per method, mode and pass count, as strips (PNG)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    methods = [m for m in METHODS if m in runs[0].estimates]
+    spec = SPECS[channel]
+    methods = [m for m in spec.methods if m in runs[0].estimates[channel]]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     rng = np.random.default_rng(0)
     for mode, ax in enumerate(axes):
         labels = []
         for k, (method, which) in enumerate((m, w) for m in methods for w in (0, 1)):
-            e = 100 * errors(runs, method, which, mode)
+            e = 100 * errors(runs, channel, method, which, mode)
             e = np.where(np.isfinite(e), e, 100.0)
             x = k + 0.15 * rng.uniform(-1, 1, e.size)
             ax.plot(
@@ -266,24 +346,25 @@ def figure(runs: Sequence[Run], passes: int, path: Path) -> None:
             )
             ax.plot([k - 0.3, k + 0.3], [np.median(e)] * 2, "k-", lw=2)
             labels.append(f"{method}\n{1 if which == 0 else passes} pass{'es' if which else ''}")
-        for count, target in TARGETS.items():
-            ax.axhline(
-                100 * target,
-                color="C3" if count == 1 else "C2",
-                ls="--",
-                lw=1,
-                label=f"target, {count} pass{'es' if count > 1 else ''}",
-            )
+        if spec.targets:
+            for count, target in TARGETS.items():
+                ax.axhline(
+                    100 * target,
+                    color="C3" if count == 1 else "C2",
+                    ls="--",
+                    lw=1,
+                    label=f"target, {count} pass{'es' if count > 1 else ''}",
+                )
+            axes[0].legend(fontsize=7, loc="upper left")
         ax.set_yscale("log")
         ax.set_xticks(range(len(labels)), labels, fontsize=7)
-        ax.set_title(f"L{mode + 1} = {runs[0].modes_hz[mode]:.3f} Hz")
+        ax.set_title(f"{spec.label}{mode + 1} = {runs[0].modes_hz[channel][mode]:.3f} Hz")
         ax.grid(True, which="both", axis="y", alpha=0.3)
     axes[0].set_ylabel("|f - f_mode| / f_mode (%)")
-    axes[0].legend(fontsize=7, loc="upper left")
     first = runs[0]
     fig.suptitle(
-        f"KPH, {first.speed_kmh:g} km/h, wind {first.wind_mps:g} m/s: {len(runs)} seeds, "
-        "median as bar",
+        f"KPH, {first.speed_kmh:g} km/h, wind {first.wind_mps:g} m/s, {channel} channel: "
+        f"{len(runs)} seeds, median as bar",
         fontsize=9,
     )
     fig.tight_layout()
@@ -307,8 +388,22 @@ def main(argv: Sequence[str] | None = None) -> None:
         default=[None],
         help="mean wind speeds (default: the preset's)",
     )
+    parser.add_argument(
+        "--channel",
+        nargs="+",
+        default=["lateral"],
+        choices=CHANNELS,
+        help="IMU channels to score (from the same runs)",
+    )
+    parser.add_argument(
+        "--road-class", default=None, help="ISO 8608 class of the road (default: the preset's)"
+    )
     parser.add_argument("--jobs", type=int, default=2, help="runs in parallel")
-    parser.add_argument("--figure", type=Path, help="write the first group's figure here")
+    parser.add_argument(
+        "--figure",
+        type=Path,
+        help="write the first group's figure here (one per channel: PATH, PATH-vertical)",
+    )
     args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
     with_ssi = _ssi_available()
     if not with_ssi:
@@ -316,7 +411,16 @@ def main(argv: Sequence[str] | None = None) -> None:
     for speed in args.speeds_kmh:
         for wind in args.wind_mps:
             jobs = [
-                (seed, speed, wind, args.passes, args.gap_s, with_ssi)
+                (
+                    seed,
+                    speed,
+                    wind,
+                    args.passes,
+                    args.gap_s,
+                    with_ssi,
+                    tuple(args.channel),
+                    args.road_class,
+                )
                 for seed in range(args.first_seed, args.first_seed + args.seeds)
             ]
             start = time.perf_counter()
@@ -329,11 +433,17 @@ def main(argv: Sequence[str] | None = None) -> None:
                         file=sys.stderr,
                         flush=True,
                     )
-            print("\n".join(report(runs, args.passes)))
+            road = args.road_class or preset("kph").road.roughness_class
+            for channel in args.channel:
+                print("\n".join(report(runs, args.passes, channel, road)))
             print(f"  ({time.perf_counter() - start:.0f} s wall for the group)")
             if args.figure is not None:
-                figure(runs, args.passes, args.figure)
-                print(f"  figure: {args.figure}")
+                for k, channel in enumerate(args.channel):
+                    path = args.figure
+                    if k:
+                        path = path.with_name(f"{path.stem}-{channel}{path.suffix}")
+                    figure(runs, args.passes, channel, path)
+                    print(f"  figure: {path}")
                 args.figure = None
 
 

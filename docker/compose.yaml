@@ -42,12 +42,18 @@ services:
     entrypoint: [python, -m, vbi_ros.nodes.estimator_node]
     command: [--ros-args, -p, "scenario:=${VBI_PRESET:-kph}"]
 
+  estimator_vertical: # the same node on the IMU's vertical channel (vbi launch --vertical)
+    <<: *node
+    entrypoint: [python, -m, vbi_ros.nodes.estimator_node]
+    command:
+      [--ros-args, -r, "__node:=estimator_vertical", -p, "scenario:=${VBI_PRESET:-kph}", -p, "channel:=vertical"]
+
   simulator:
     <<: *node
     entrypoint: [python, -m, vbi_ros.nodes.simulator_node]
-    # It waits for the subscribers `vbi launch --record` makes it wait for: the estimator's
-    # and the recorder's on the IMU and odometry, the recorder's on GNSS, the recorder's and
-    # the wind node's on /clock.
+    # It waits for the subscribers `vbi launch --record --vertical` makes it wait for: the two
+    # estimators' and the recorder's on the IMU and odometry, the recorder's on GNSS, the
+    # recorder's and the wind node's on /clock.
     command:
       - --ros-args
       - -p
@@ -57,14 +63,14 @@ services:
       - -p
       - "duration_s:=${VBI_DURATION_S:-0.0}"
       - -p
-      - min_imu_subscribers:=2
+      - min_imu_subscribers:=3
       - -p
       - min_gnss_subscribers:=1
       - -p
       - min_clock_subscribers:=2
       - -p
       - start_timeout_s:=120.0
-    depends_on: [recorder, wind, estimator]
+    depends_on: [recorder, wind, estimator, estimator_vertical]
 
 networks:
   ros:

@@ -22,6 +22,7 @@ from vbi_ros.bag.qos import QosProfile
 
 SAMPLE_RATE_HZ = 100.0
 TONE_HZ = 0.8
+VERTICAL_TONE_HZ = 0.45
 SPEED_MPS = 20.0
 START_X_M = -20.0
 # Estimator settings for the short synthetic crossing (deck 0..50 m, 2.5 s on it).
@@ -38,7 +39,8 @@ LATCHED = QosProfile(depth=1, durability="transient_local")
 
 
 def write_drive_bag(path: Path, duration_s: float = 4.5, seed: int = 3) -> dict[str, int]:
-    """A synthetic crossing: IMU with a lateral tone, odometry, /clock, modes, wind, tf.
+    """A synthetic crossing: IMU with a lateral and a vertical tone, odometry, /clock, modes,
+    wind, tf.
 
     Returns the message count per topic.
     """
@@ -63,7 +65,9 @@ def write_drive_bag(path: Path, duration_s: float = 4.5, seed: int = 3) -> dict[
         t_ns = i * step_ns
         t_s = t_ns / 1e9
         writer.write(names.CLOCK, t_ns, serialize_message(conversions.clock_message(t_ns)))
-        force = (0.0, 0.05 * math.sin(2 * math.pi * TONE_HZ * t_s) + 0.005 * rng.normal(), 9.81)
+        lateral = 0.05 * math.sin(2 * math.pi * TONE_HZ * t_s) + 0.005 * rng.normal()
+        vertical = 9.81 + 0.05 * math.sin(2 * math.pi * VERTICAL_TONE_HZ * t_s)
+        force = (0.0, lateral, vertical)
         imu = conversions.imu_message(
             t_ns, force, (0.0, 0.0, 0.0), accel_variance_m2ps4=1e-4, gyro_variance_r2ps2=1e-6
         )

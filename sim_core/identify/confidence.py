@@ -46,6 +46,20 @@ the spread must be given). The shift is significant when ``p < significance_leve
 0.01) and ``|d| / f_before >= min_shift_fraction`` (default 0: statistical significance
 only; operational monitoring should set it above the environmental variability of the
 frequency, often 1-5 % for temperature alone).
+
+Estimates of a campaign of passes (:func:`jackknife_frequency`): one pass alone sees a
+mode poorly (on KPH, a single crossing often has no peak near it at all), so per-pass
+estimates make a weak test. Instead, the frequency is read off the spectrum averaged over
+all ``n`` passes (:func:`~sim_core.identify.averaging.combine`) and its standard error is
+the delete-one jackknife's (Quenouille 1956, Tukey 1958; Efron & Tibshirani 1993, "An
+Introduction to the Bootstrap", ch. 11): with ``f_(i)`` the estimate from the average
+without pass ``i`` and ``f_(.)`` their mean, ``se^2 = (n - 1) / n sum_i (f_(i) -
+f_(.))^2``. For a mean of per-pass values this is exactly ``s / sqrt(n)``; for a peak of an
+averaged spectrum it is an approximation (the jackknife needs a smooth statistic: a
+leave-one-out average whose peak jumps to another lobe inflates ``se``, which errs on the
+safe side). It enters :func:`detect_change` as a :class:`FrequencyEstimate` with ``count =
+n`` and ``spread = se sqrt(n)``, so the t-test's degrees of freedom are those of ``n``
+passes.
 """
 
 from __future__ import annotations
@@ -60,7 +74,7 @@ from scipy.stats import chi2, norm
 from scipy.stats import t as student_t
 
 from sim_core.config import ConfigBase, param
-from sim_core.identify.averaging import AveragedSpectrum
+from sim_core.identify.averaging import AveragedSpectrum, combine
 from sim_core.identify.errors import IdentifyError, SpectrumInputError
 from sim_core.identify.spectrum import Peak
 
@@ -260,6 +274,58 @@ class FrequencyEstimate:
             raise IdentifyError("no finite frequency estimate")
         spread = float(np.std(values, ddof=1)) if values.size >= 2 else 0.0
         return cls(float(np.mean(values)), spread, int(values.size))
+
+    @classmethod
+    def from_jackknife(cls, full_hz: float, leave_one_out_hz: ArrayLike) -> FrequencyEstimate:
+        """The estimate ``full_hz`` from all ``n`` records with the delete-one jackknife's
+        standard error from the ``n`` leave-one-out estimates (module docstring): ``count =
+        n``, ``spread = se sqrt(n)``.
+
+        Raises:
+            IdentifyError: fewer than two leave-one-out estimates, or one is not finite.
+        """
+        values = np.asarray(leave_one_out_hz, dtype=np.float64).ravel()
+        if values.size < 2 or not np.all(np.isfinite(values)):
+            raise IdentifyError(
+                f"the jackknife needs two or more finite leave-one-out estimates, got {values}"
+            )
+        n = values.size
+        se = float(np.sqrt((n - 1) / n * np.sum((values - values.mean()) ** 2)))
+        return cls(float(full_hz), se * float(np.sqrt(n)), int(n))
+
+
+def jackknife_frequency(
+    passes: Sequence[AveragedSpectrum], near_hz: float, *, window_fraction: float = 0.1
+) -> FrequencyEstimate:
+    """A mode's frequency from the spectrum averaged over ``passes``, with the jackknife's
+    standard error over the passes (module docstring).
+
+    The frequency is the largest refined peak of the pooled spectrum within
+    ``near_hz (1 +- window_fraction)``; each leave-one-out pool is searched in the same
+    window.
+
+    Raises:
+        IdentifyError: fewer than two passes, or a pool has no peak in the window.
+        SpectrumInputError: the spectra are on different grids.
+    """
+    if len(passes) < 2:
+        raise IdentifyError(f"the jackknife needs two or more passes, got {len(passes)}")
+    if not (near_hz > 0.0 and 0.0 < window_fraction < 1.0):
+        raise SpectrumInputError(
+            f"near_hz = {near_hz!r} must be > 0 and window_fraction = {window_fraction!r} "
+            "in (0, 1)"
+        )
+    band = (near_hz * (1.0 - window_fraction), near_hz * (1.0 + window_fraction))
+
+    def peak_of(pool: Sequence[AveragedSpectrum]) -> float:
+        (peak,) = combine(*pool).peaks(band, count=1)
+        return peak.frequency_hz
+
+    full = peak_of(passes)
+    leave_one_out = [
+        peak_of([p for j, p in enumerate(passes) if j != i]) for i in range(len(passes))
+    ]
+    return FrequencyEstimate.from_jackknife(full, leave_one_out)
 
 
 @dataclass(frozen=True, kw_only=True)

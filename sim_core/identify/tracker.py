@@ -67,7 +67,7 @@ from sim_core.identify.vertical_contact import (
 NS_PER_S = 1_000_000_000
 CHANNEL_AXIS = {"lateral": 1, "vertical": 2}
 #: Window of one periodogram for the vertical channel (``EstimatorConfig.vertical``), s.
-VERTICAL_SEGMENT_S = 12.0
+VERTICAL_SEGMENT_S = 24.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -138,17 +138,36 @@ class EstimatorConfig(ConfigBase):
 
     @classmethod
     def vertical(cls, **overrides: Any) -> EstimatorConfig:
-        """Settings for the vertical channel: band 0.2-1.2 Hz (the first vertical modes of
-        a long-span deck lie below the lateral default's 0.3 Hz) and ``VERTICAL_SEGMENT_S``
-        windows (the lowest mode needs the finer resolution); ``overrides`` win."""
+        """Settings for the vertical channel: band 0.2-0.65 Hz and ``VERTICAL_SEGMENT_S``
+        windows; ``overrides`` win.
+
+        The band: the first vertical modes of a long-span deck lie below the lateral
+        default's 0.3 Hz (KPH: 0.28 and 0.55 Hz), and on KPH the pylon and torsional modes
+        at 0.70-0.74 Hz dominate the vertical channel above (the car rides 9.75 m off the
+        deck's axis, so torsion moves it up and down); widen the band to see them. The
+        windows: 24 s, about one crossing at 72 km/h, separate V1 from V2 (a 12 s Hann
+        window's main lobe, +-0.17 Hz, merges them).
+        """
         values: dict[str, Any] = {
             "channel": "vertical",
             "band_low_hz": 0.2,
-            "band_high_hz": 1.2,
+            "band_high_hz": 0.65,
             "segment_s": VERTICAL_SEGMENT_S,
         }
         values.update(overrides)
         return cls(**values)
+
+    @classmethod
+    def for_channel(cls, channel: str, **overrides: Any) -> EstimatorConfig:
+        """The defaults of ``channel`` ("lateral": the class defaults; "vertical":
+        :meth:`vertical`) with ``overrides``.
+
+        Raises:
+            ConfigError: an unknown channel.
+        """
+        if channel == "vertical":
+            return cls.vertical(**overrides)
+        return cls(**{"channel": channel, **overrides})
 
     def averaging(self) -> AveragingConfig:
         """The Welch settings of method welch."""
@@ -276,6 +295,13 @@ class OnlineEstimator:
     def passes_completed(self) -> int:
         """Crossings completed since the last reset."""
         return self._passes
+
+    @property
+    def pass_spectra(self) -> tuple[AveragedSpectrum, ...]:
+        """Method welch with ``combine_passes``: each completed crossing's own averaged
+        spectrum, in order (for :func:`~sim_core.identify.confidence.jackknife_frequency`);
+        empty otherwise."""
+        return tuple(self._completed)
 
     def add_imu(
         self,

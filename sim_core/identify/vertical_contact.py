@@ -291,18 +291,16 @@ def recover_vertical_contact(
             S[:, i] += row * d_e * element_acc
     for i in range(n_rows):
         S[:, i] += (iw**2) * sum(vert.row_mass_kg[i, j] * body_acc[j] for j in range(3))
-    R = np.linalg.solve(B, S[..., None])[..., 0].T  # (n_axle, F)
-    R = np.where(keep, R * weight, 0.0)
+    solved = np.linalg.solve(B, S[..., None])[..., 0].T  # (n_axle, F)
+    R = np.asarray(np.where(keep, solved * weight, 0.0), dtype=np.complex128)
 
     def back(x: NDArray[np.complex128]) -> NDArray[np.float64]:
         return np.asarray(np.fft.irfft(x, nfft, axis=-1)[..., :n], dtype=np.float64)
 
-    cancelled = cfg.cancel_roughness and n_axle >= 2 and speed_mps is not None
     deck = R[0]
-    if cancelled:
-        assert speed_mps is not None
-        tau = vert.wheelbase_m / speed_mps
-        shift = np.exp(iw * tau)
+    cancelled = cfg.cancel_roughness and n_axle >= 2 and speed_mps is not None
+    if cfg.cancel_roughness and n_axle >= 2 and speed_mps is not None:
+        shift = np.exp(iw * (vert.wheelbase_m / speed_mps))  # e^(i w tau)
         divisor = shift - 1.0
         usable = keep & (np.abs(divisor) >= cfg.min_divisor)
         deck = np.zeros_like(R[0])

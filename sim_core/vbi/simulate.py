@@ -615,6 +615,13 @@ def estimate_crossing(
 
     cfg = default_estimator_config(result, scenario) if config is None else config
     estimator = OnlineEstimator.for_scenario(cfg, scenario)
+    return feed_crossing(estimator, result, odometry_every=odometry_every)
+
+
+def feed_crossing(estimator: Any, result: CrossingResult, *, odometry_every: int = 4) -> list[Any]:
+    """Feed a simulated record to an :class:`~sim_core.identify.tracker.OnlineEstimator` as
+    the ROS graph feeds the node (see :func:`estimate_crossing`); returns its estimates and
+    leaves the estimator with what it kept (e.g. ``pass_spectra``)."""
     t_ns = np.round(result.t_s * 1e9).astype(np.int64)
     out: list[Any] = []
     for i in range(t_ns.size):

@@ -194,6 +194,47 @@ def test_full_kph_crossing_identifies_the_lateral_modes(
         assert abs(peak - mode) / mode < 0.05, (peaks, lateral[:2])
 
 
+def test_the_vertical_estimator_runs_beside_the_lateral_one(ros_env: dict[str, str]) -> None:
+    """``vbi launch --vertical``: a second estimator node on the vertical channel publishes
+    what the offline estimator gives for the same crossing, near the vertical modes."""
+    from sim_core.identify.tracker import EstimatorConfig
+    from sim_core.vbi.simulate import estimate_crossing
+
+    status, out, err = run_to_end(
+        [
+            "-m",
+            "vbi_ros.cli.main",
+            "launch",
+            "--preset",
+            "kph",
+            "--real-time-factor",
+            "0",
+            "--vertical",
+            "--json",
+        ],
+        ros_env,
+    )
+    assert status == 0, err[-3000:]
+    data = json.loads(out)
+    assert data["exit_codes"] == {
+        "wind": 0,
+        "simulator": 0,
+        "estimator": 0,
+        "estimator_vertical": 0,
+    }
+    vertical = data["vertical_estimate"]
+    assert vertical["channel"] == "vertical" and data["estimate"]["channel"] == "lateral"
+    live = sorted(p["frequency_hz"] for p in vertical["final_estimates"][-1]["peaks"])
+    scenario = scenario_module.preset("kph")
+    result = run_crossing(scenario)
+    config = EstimatorConfig.vertical(bridge_end_m=result.deck_length_m)
+    (final,) = [e for e in estimate_crossing(result, scenario, config) if e.final]
+    assert live == pytest.approx([p.frequency_hz for p in final.peaks], rel=1e-9)
+    modes = sorted(m["frequency_hz"] for m in vertical["modes"] if m["kind"] == "vertical")
+    for peak, mode in zip(live, modes[:2], strict=True):
+        assert abs(peak - mode) / mode < 0.1, (live, modes[:2])
+
+
 def test_a_simulator_without_wind_fails_with_a_clear_message(ros_env: dict[str, str]) -> None:
     status, out, err = run_to_end(
         ["-m", "vbi_ros.nodes.simulator_node", "--ros-args", "-p", "start_timeout_s:=2.0"],

@@ -77,34 +77,50 @@ def recorder(spawn: Spawn, bag: Path, topics: list[str]) -> Watched:
     return proc
 
 
-@pytest.mark.parametrize("rate", [10.0, pytest.param(1.0, marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    ("rate", "channel"),
+    [(10.0, "lateral"), (10.0, "vertical"), pytest.param(1.0, "lateral", marks=pytest.mark.slow)],
+)
 def test_the_node_fed_by_play_gives_what_identify_gives(
-    ros_env: dict[str, str], spawn: Spawn, tmp_path: Path, drive_bag: Path, rate: float
+    ros_env: dict[str, str],
+    spawn: Spawn,
+    tmp_path: Path,
+    drive_bag: Path,
+    rate: float,
+    channel: str,
 ) -> None:
+    """Also for the vertical channel: the node takes that channel's defaults
+    (``EstimatorConfig.vertical``, the car's bounce and pitch removed, the road cancelled)
+    and publishes on its own topic."""
     config = estimator_config(
-        scenario_module.preset("kph"), [f"{k}={v}" for k, v in ESTIMATOR.items()]
+        scenario_module.preset("kph"), [f"{k}={v}" for k, v in ESTIMATOR.items()], channel
     )
+    assert config.channel == channel
     offline = identify(
         BagReader(drive_bag), config, scenario=scenario_module.preset("kph")
     ).estimates
     assert len(offline) >= 3 and offline[-1].final
-    params = [arg for key, value in ESTIMATOR.items() for arg in ("-p", f"{key}:={value}")]
+    assert any(e.peaks for e in offline)
+    settings = {**ESTIMATOR, "channel": channel}
+    params = [arg for key, value in settings.items() for arg in ("-p", f"{key}:={value}")]
     estimator = spawn(["-m", "vbi_ros.nodes.estimator_node", "--ros-args", *params])
+    topic = names.LATERAL_FREQUENCIES if channel == "lateral" else names.VERTICAL_FREQUENCIES
     out = tmp_path / "estimates"
-    listener = recorder(spawn, out, [names.LATERAL_FREQUENCIES])
+    listener = recorder(spawn, out, [topic])
     result = play(
         ros_env, str(drive_bag), "--rate", str(rate), "--wait-for", names.IMU, names.ODOMETRY
     )
     assert result["published"][names.IMU] == 450
     listener.wait_for(
-        lambda line: counts_in(line).get(names.LATERAL_FREQUENCIES) == len(offline),
+        lambda line: counts_in(line).get(topic) == len(offline),
         f"{len(offline)} estimates recorded",
     )
     assert listener.stop() == 0
     assert estimator.stop() == 0
     reader = BagReader(out)
     decode = reader.decoder()
-    live = [decode(m) for m in reader.messages(topics=[names.LATERAL_FREQUENCIES])]
+    live = [decode(m) for m in reader.messages(topics=[topic])]
+    assert {m.channel for m in live} == {channel}
     assert [m.method.endswith("-final") for m in live] == [e.final for e in offline]
     for msg, estimate in zip(live, offline, strict=True):
         end_ns = msg.window_end.sec * 1_000_000_000 + msg.window_end.nanosec

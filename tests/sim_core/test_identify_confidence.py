@@ -14,10 +14,11 @@ from sim_core.identify.confidence import (
     FrequencyEstimate,
     assess_peaks,
     detect_change,
+    jackknife_frequency,
     noise_floor_psd,
     snr_threshold_db,
 )
-from sim_core.identify.errors import SpectrumInputError
+from sim_core.identify.errors import IdentifyError, SpectrumInputError
 
 RATE_HZ = 50.0
 
@@ -131,6 +132,47 @@ def test_change_detection_edge_cases() -> None:
         FrequencyEstimate(0.66, -0.1, 3)
     with pytest.raises(SpectrumInputError):
         FrequencyEstimate(0.66, 0.01, 0)
+
+
+def test_the_jackknife_of_a_mean_is_its_standard_error() -> None:
+    values = np.array([0.651, 0.66, 0.655, 0.671, 0.662])
+    n = values.size
+    leave_one_out = (values.sum() - values) / (n - 1)
+    estimate = FrequencyEstimate.from_jackknife(values.mean(), leave_one_out)
+    assert estimate.count == n
+    assert estimate.frequency_hz == pytest.approx(values.mean())
+    assert estimate.standard_error_hz == pytest.approx(np.std(values, ddof=1) / np.sqrt(n))
+    with pytest.raises(IdentifyError):
+        FrequencyEstimate.from_jackknife(0.66, [0.66])
+    with pytest.raises(IdentifyError):
+        FrequencyEstimate.from_jackknife(0.66, [0.66, np.nan])
+
+
+def campaign(f_hz: float, seed: int, passes: int = 6) -> list:
+    """Per-pass averaged spectra of a noisy tone whose frequency wanders 1 % from pass to
+    pass (as with temperature), 25 s per pass."""
+    rng = np.random.default_rng(seed)
+    cfg = AveragingConfig(window_s=12.0, band_low_hz=0.3, band_high_hz=1.0, peak_count=1)
+    out = []
+    for p in range(passes):
+        f_pass = f_hz * (1.0 + 0.01 * rng.standard_normal())
+        out.append(average_psd([[record(25.0, f_pass, 0.05, 0.05, seed * 100 + p)]], RATE_HZ, cfg))
+    return out
+
+
+def test_a_campaigns_frequency_and_its_jackknife_error() -> None:
+    before = jackknife_frequency(campaign(0.66, 1), 0.66)
+    assert before.frequency_hz == pytest.approx(0.66, rel=0.02)
+    # about the pass-to-pass wander over sqrt(6): 1 % / 2.4, within a factor of three
+    assert 0.0014 < before.standard_error_hz / 0.66 < 0.013
+    same = detect_change(before, jackknife_frequency(campaign(0.66, 2), 0.66))
+    assert not same.significant
+    lower = detect_change(before, jackknife_frequency(campaign(0.66 * 0.96, 3), 0.66))
+    assert lower.significant and lower.shift_percent == pytest.approx(-4.0, abs=1.5)
+    with pytest.raises(IdentifyError):
+        jackknife_frequency(campaign(0.66, 4, passes=1), 0.66)
+    with pytest.raises(SpectrumInputError):
+        jackknife_frequency(campaign(0.66, 4), 0.66, window_fraction=0.0)
 
 
 @pytest.mark.parametrize(

@@ -14,6 +14,9 @@ BRIDGE_MODES = "/bridge/modes"
 DIAGNOSTICS = "/diagnostics"
 LATERAL_FREQUENCIES = "/estimator/lateral_frequencies"
 SPECTRUM = "/estimator/spectrum"
+# An estimator node on the vertical channel (channel:=vertical) publishes here instead.
+VERTICAL_FREQUENCIES = "/estimator/vertical_frequencies"
+VERTICAL_SPECTRUM = "/estimator/vertical_spectrum"
 TF_STATIC = "/tf_static"
 
 # Frames: map is ENU with its origin at the side-span abutment on the deck axis, x along the

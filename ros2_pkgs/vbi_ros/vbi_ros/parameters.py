@@ -118,14 +118,22 @@ def declare_ranged(
     return node.declare_parameter(name, default, descriptor).value
 
 
-def declare_config(node: Node, config: ConfigBase, prefix: str = "") -> None:
-    """Declare every leaf of ``config`` as a parameter of ``node`` (default: its value).
+def declare_config(
+    node: Node,
+    config: ConfigBase,
+    prefix: str = "",
+    only: tuple[str, ...] | None = None,
+) -> None:
+    """Declare every leaf of ``config`` (or those named in ``only``) as a parameter of
+    ``node`` (default: its value); leaves declared already are left as they are.
 
     Raises:
         ParameterError: an override (from ``--ros-args -p`` or a params file) has the wrong
             type or lies outside the descriptor's range; the message names the parameter.
     """
     for name, value, hint, field in flat_fields(config, prefix):
+        if (only is not None and name not in only) or node.has_parameter(name):
+            continue
         descriptor = descriptor_for(name, hint, field)
         if descriptor.type == 0:
             continue

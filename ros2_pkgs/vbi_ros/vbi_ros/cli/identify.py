@@ -18,7 +18,7 @@ from typing import Any
 import yaml
 
 from sim_core.config import from_mapping
-from sim_core.identify.tracker import EstimatorConfig
+from sim_core.identify.tracker import CHANNEL_AXIS, EstimatorConfig
 from vbi_ros import names
 from vbi_ros.bag.identify import identify
 from vbi_ros.bag.reader import BagReader
@@ -26,7 +26,9 @@ from vbi_ros.cli.common import CliError, CommandResult, Progress
 from vbi_ros.cli.info import warn
 from vbi_ros.results import errors_against_modes, estimate_dict
 
-HELP = "identify the lateral frequencies offline from a bag (the estimator node's code)"
+HELP = (
+    "identify the lateral (or vertical) frequencies offline from a bag (the estimator node's code)"
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,6 +36,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", metavar="BAG", help="bag directory or .mcap file")
     parser.add_argument("--imu-topic", default=names.IMU, help=f"default {names.IMU}")
     parser.add_argument("--odom-topic", default=names.ODOMETRY, help=f"default {names.ODOMETRY}")
+    parser.add_argument(
+        "--channel",
+        choices=tuple(CHANNEL_AXIS),
+        default="lateral",
+        help="IMU channel; the vertical one has its own defaults (EstimatorConfig.vertical)",
+    )
     parser.add_argument(
         "--set",
         action="append",
@@ -43,24 +51,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def estimator_config(scenario: Any, overrides: list[str]) -> EstimatorConfig:
-    """The node's default settings for ``scenario`` with ``KEY=VALUE`` overrides."""
-    values: dict[str, Any] = {
-        f.name: getattr(EstimatorConfig(), f.name) for f in dataclasses.fields(EstimatorConfig)
-    }
-    values["bridge_end_m"] = float(scenario.deck_length_m)
+def estimator_config(
+    scenario: Any, overrides: list[str], channel: str = "lateral"
+) -> EstimatorConfig:
+    """The node's default settings for ``scenario`` and ``channel`` (as the node's
+    ``channel`` parameter chooses them; ``--set channel=...`` chooses too) with
+    ``KEY=VALUE`` overrides."""
+    known = [f.name for f in dataclasses.fields(EstimatorConfig)]
+    parsed: dict[str, Any] = {}
     for item in overrides:
         key, sep, text = item.partition("=")
-        if not sep or key not in values:
-            known = ", ".join(values)
-            raise CliError(f"--set {item}: expected KEY=VALUE with KEY one of {known}")
-        values[key] = yaml.safe_load(text)
+        if not sep or key not in known:
+            raise CliError(f"--set {item}: expected KEY=VALUE with KEY one of {', '.join(known)}")
+        parsed[key] = yaml.safe_load(text)
+    channel = str(parsed.get("channel", channel))
+    if channel not in CHANNEL_AXIS:
+        raise CliError(f"channel {channel!r}: expected one of {', '.join(CHANNEL_AXIS)}")
+    base = EstimatorConfig.for_channel(channel, bridge_end_m=float(scenario.deck_length_m))
+    values: dict[str, Any] = {name: getattr(base, name) for name in known}
+    values.update(parsed)
     return from_mapping(EstimatorConfig, values, where="--set")
 
 
 def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandResult:
     """Feed the bag's IMU and odometry to the estimator; report what it found."""
-    config = estimator_config(scenario, args.set)
+    config = estimator_config(scenario, args.set, args.channel)
     reader = BagReader(args.bag)
     warnings = list(reader.warnings)
     found = identify(

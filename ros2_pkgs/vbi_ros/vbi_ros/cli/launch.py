@@ -2,11 +2,12 @@
 
 The default graph (DESIGN.md, node table): ``recorder`` (with ``--record``, started first
 and stopped last, so it holds everything), ``wind``, ``simulator`` (the run ends when it
-ends) and ``estimator``. Every node gets the scenario (``--preset`` or ``--scenario``) and
+ends) and ``estimator``; ``--vertical`` adds ``estimator_vertical``, the same node on the IMU's
+vertical channel (``channel:=vertical``). Every node gets the scenario (``--preset`` or ``--scenario``) and
 ``--seed``; ``--params FILE`` (a ROS parameter file, ``node: ros__parameters:``) comes after
 them, so it can override any parameter. ``--launch FILE`` replaces the default graph by a
 ``launch_ros``-style YAML description (see :mod:`vbi_ros.launcher`). At the end the
-estimator's final estimate is printed next to the bridge model's lateral modes.
+estimators' final estimates are printed next to the bridge model's nearest modes.
 """
 
 from __future__ import annotations
@@ -31,9 +32,12 @@ NODE_EXECUTABLES = {
     "wind": "wind_node",
     "simulator": "simulator_node",
     "estimator": "estimator_node",
+    "estimator_vertical": "estimator_node",
     "recorder": "recorder_node",
 }
 DEFAULT_NODES = ("wind", "simulator", "estimator")
+#: Parameters of a node that the graph sets by its name (the executable's come first).
+NODE_DEFAULTS: dict[str, dict[str, Any]] = {"estimator_vertical": {"channel": "vertical"}}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,8 +45,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--nodes",
         metavar="LIST",
-        help="comma-separated nodes to start, of wind,simulator,estimator,recorder "
-        "(default: wind,simulator,estimator, plus recorder with --record)",
+        help="comma-separated nodes to start, of "
+        f"{','.join(NODE_EXECUTABLES)} (default: wind,simulator,estimator, plus "
+        "recorder with --record and estimator_vertical with --vertical)",
+    )
+    parser.add_argument(
+        "--vertical",
+        action="store_true",
+        help="also identify the vertical frequencies (node estimator_vertical)",
     )
     parser.add_argument(
         "--real-time-factor",
@@ -86,6 +96,8 @@ def _node_list(args: argparse.Namespace) -> list[str]:
             raise CliError(f"--nodes {args.nodes!r} names a node twice")
     if args.record and "recorder" not in nodes:
         nodes.append("recorder")
+    if getattr(args, "vertical", False) and "estimator_vertical" not in nodes:
+        nodes.append("estimator_vertical")
     if "recorder" in nodes and not args.record:
         raise CliError("the recorder needs --record DIR")
     # The recorder starts first and stops last.
@@ -149,6 +161,12 @@ def build_graph(
         },
         "estimator_node": {"result_file": str(result_file)},
     }
+    by_name: dict[str, dict[str, Any]] = {
+        "estimator_vertical": {
+            **NODE_DEFAULTS["estimator_vertical"],
+            "result_file": str(vertical_result_file(result_file)),
+        }
+    }
     if not args.launch:
         files: tuple[str, ...] = (str(Path(args.params).resolve()),) if args.params else ()
         specs = [
@@ -157,7 +175,11 @@ def build_graph(
                 executable=NODE_EXECUTABLES[name],
                 name=name,
                 parameters=(
-                    {**common, **defaults.get(NODE_EXECUTABLES[name], {})},
+                    {
+                        **common,
+                        **defaults.get(NODE_EXECUTABLES[name], {}),
+                        **by_name.get(name, {}),
+                    },
                     *files,
                 ),
                 shutdown_on_exit=name == "simulator" or names == [name],
@@ -185,6 +207,11 @@ def build_graph(
     return specs, values
 
 
+def vertical_result_file(result_file: Path) -> Path:
+    """Where ``estimator_vertical`` writes its result, next to the estimator's."""
+    return result_file.with_name(result_file.stem + "_vertical" + result_file.suffix)
+
+
 def _report(result_file: Path) -> dict[str, Any] | None:
     try:
         data: dict[str, Any] = json.loads(result_file.read_text(encoding="utf-8"))
@@ -196,13 +223,27 @@ def _report(result_file: Path) -> dict[str, Any] | None:
     return data
 
 
-def _text(data: dict[str, Any] | None, reason: str, record: str | None) -> str:
+def _text(
+    data: dict[str, Any] | None,
+    reason: str,
+    record: str | None,
+    vertical: dict[str, Any] | None = None,
+) -> str:
     lines = [f"graph ended: {reason}"]
     if record:
         lines.append(f"bag: {record}")
+    lines += _estimate_lines(data)
+    if vertical is not None:
+        lines += _estimate_lines(vertical)
+    return "\n".join(lines)
+
+
+def _estimate_lines(data: dict[str, Any] | None) -> list[str]:
+    """One estimator's final estimate against the bridge model's nearest modes."""
+    lines: list[str] = []
     if data is None or not data.get("final_estimates"):
         lines.append("no final estimate (the test car did not finish a crossing)")
-        return "\n".join(lines)
+        return lines
     lines.append(f"final {data['channel']} estimate vs the nearest mode of the bridge model:")
     lines.append("  identified_hz   model_hz   error")
     if not data["comparison"]:  # no /bridge/modes heard
@@ -212,7 +253,7 @@ def _text(data: dict[str, Any] | None, reason: str, record: str | None) -> str:
         error = row["error_percent"]
         error_text = "      -" if error is None else f"{error:+6.2f} %"
         lines.append(f"  {row['peak_hz']:12.4f} {row['mode_hz']:10.4f} {error_text}")
-    return "\n".join(lines)
+    return lines
 
 
 def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandResult:
@@ -239,6 +280,7 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
         data = _report(result_file)
+        vertical = _report(vertical_result_file(result_file))
     # A node killed by a signal reports a negative status; the command exits with 1.
     exit_code = outcome.exit_code if outcome.exit_code >= 0 else 1
     if exit_code != 0:
@@ -249,9 +291,10 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         "exit_codes": outcome.exit_codes,
         "bag": str(Path(args.record).resolve()) if args.record else None,
         "estimate": data,
+        "vertical_estimate": vertical,
     }
     return CommandResult(
         data=summary,
-        text=_text(data, outcome.reason, args.record),
+        text=_text(data, outcome.reason, args.record, vertical),
         exit_code=exit_code,
     )

@@ -1,4 +1,4 @@
-"""Estimator node: identifies the bridge's lateral frequencies from the test car's IMU.
+"""Estimator node: the bridge's lateral (or vertical) frequencies from the test car's IMU.
 
 Subscribes ``/vehicle/imu/data_raw`` and ``/vehicle/odom`` (reliable: every sample); publishes, at
 every hop of :class:`sim_core.identify.tracker.OnlineEstimator`,
@@ -6,8 +6,11 @@ every hop of :class:`sim_core.identify.tracker.OnlineEstimator`,
 (Spectrum, reliable) and ``/diagnostics``. The estimator's settings are its parameters (the
 fields of ``EstimatorConfig``); by default the deck extent comes from the scenario, and so
 does the test car's model that the default method needs to remove the car's own response
-(``OnlineEstimator.for_scenario``; the IMU's gyro is used with it). A jump back in time (a
-looping replay) resets it. With ``result_file`` set, it writes there (JSON)
+(``OnlineEstimator.for_scenario``; the IMU's gyro is used with it). With ``channel:=vertical``
+the other parameters default to ``EstimatorConfig.vertical()`` (band, windows) and the node
+publishes ``/estimator/vertical_frequencies`` and ``/estimator/vertical_spectrum`` instead, so
+that a lateral and a vertical estimator can run side by side (``vbi launch --vertical``).
+A jump back in time (a looping replay) resets it. With ``result_file`` set, it writes there (JSON)
 every final estimate (one per crossing) and the modes it heard on ``/bridge/modes``, which
 ``vbi launch`` prints next to each other at the end of a run.
 """
@@ -92,19 +95,32 @@ def spectrum_message(estimate: Estimate, channel: str) -> Spectrum:
     return msg
 
 
-def estimator_defaults(scenario: object) -> EstimatorConfig:
-    """Estimator settings for a scenario: the deck from 0 to its length."""
-    return EstimatorConfig(bridge_end_m=scenario.deck_length_m)  # type: ignore[attr-defined]
+def estimator_defaults(scenario: object, channel: str = "lateral") -> EstimatorConfig:
+    """Estimator settings for a scenario and channel: the deck from 0 to its length, and the
+    channel's band and windows (``EstimatorConfig.vertical`` for the vertical one)."""
+    deck_m = float(scenario.deck_length_m)  # type: ignore[attr-defined]
+    return EstimatorConfig.for_channel(channel, bridge_end_m=deck_m)
+
+
+#: Topics of the results, per channel: (frequencies, spectrum).
+RESULT_TOPICS = {
+    "lateral": (names.LATERAL_FREQUENCIES, names.SPECTRUM),
+    "vertical": (names.VERTICAL_FREQUENCIES, names.VERTICAL_SPECTRUM),
+}
 
 
 class EstimatorNode(Node):
-    """Sliding-window FFT of the IMU's lateral channel while the car is on the bridge."""
+    """Sliding-window FFT of the IMU's lateral (or vertical) channel while the car is on the
+    bridge."""
 
     def __init__(self) -> None:
         super().__init__("estimator")
         use_sim_time(self)
         scenario = declare_scenario(self, ())
-        base = estimator_defaults(scenario)
+        # The channel first: the other settings default to its own.
+        declare_config(self, EstimatorConfig(), only=("channel",))
+        channel = str(self.get_parameter("channel").value)
+        base = estimator_defaults(scenario, channel if channel in RESULT_TOPICS else "lateral")
         declare_config(self, base)
         self.config = config_from_parameters(self, EstimatorConfig, base)
         self.result_file = str(
@@ -123,10 +139,11 @@ class EstimatorNode(Node):
         self.estimator = OnlineEstimator.for_scenario(self.config, scenario)
         self.estimates_published = 0
         self.last_final: Estimate | None = None
+        frequencies_topic, spectrum_topic = RESULT_TOPICS[self.config.channel]
         self.estimate_pub = self.create_publisher(
-            FrequencyEstimate, names.LATERAL_FREQUENCIES, qos.RELIABLE
+            FrequencyEstimate, frequencies_topic, qos.RELIABLE
         )
-        self.spectrum_pub = self.create_publisher(Spectrum, names.SPECTRUM, qos.RELIABLE)
+        self.spectrum_pub = self.create_publisher(Spectrum, spectrum_topic, qos.RELIABLE)
         self.diagnostics_pub = self.create_publisher(
             DiagnosticArray, names.DIAGNOSTICS, qos.RELIABLE
         )
