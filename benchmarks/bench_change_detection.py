@@ -13,13 +13,14 @@ the two (Welch's t-test, 1 % level). The reference where each mode is searched (
 lateral channel its lowest peak below 1 Hz (L1). The model's own frequencies before and
 after are printed next to it: the estimate can only see what the channel carries.
 
-``--channel vertical`` does the same on the IMU's vertical channel, for the first two
+The vertical channel (``--channel vertical``; both by default) does the same for the first two
 vertical modes V1 and V2, which a lost stay moves most: ``EstimatorConfig.vertical``
 (0.2-0.65 Hz, the car's bounce and pitch removed, the road cancelled by the two axles); the
 references are the intact campaign's two peaks.
 
 Run: ``python benchmarks/bench_change_detection.py [--passes 5] [--seed 1]
-[--channel lateral|vertical] [--window 0.2] [--jobs 2]``.
+[--channel lateral vertical] [--window 0.2] [--jobs 2]`` (both channels by default, from the
+same campaigns).
 """
 
 from __future__ import annotations
@@ -59,18 +60,23 @@ def damaged(scenario: Scenario, lost: tuple[int, ...]) -> Scenario:
     )
 
 
-def campaign(args: tuple[int, tuple[int, ...], int, str]) -> tuple[list[float], list[Any]]:
-    """One campaign on one channel: the peaks of its all-pass average and each pass's own
+def campaign(
+    args: tuple[int, tuple[int, ...], int, tuple[str, ...]],
+) -> dict[str, tuple[list[float], list[Any]]]:
+    """One campaign, per channel: the peaks of its all-pass average and each pass's own
     averaged spectrum."""
-    seed, lost, passes, channel = args
+    seed, lost, passes, channels = args
     scenario = damaged(scenario_for(seed, 72.0, None, passes, 20.0), lost)
     result = run_crossing(scenario)
-    config = channel_config(channel, result.deck_length_m)
-    if channel == "lateral":
-        config = config.replace(peak_count=3)
-    estimator = OnlineEstimator.for_scenario(config, scenario)
-    finals = [e for e in feed_crossing(estimator, result) if e.final]
-    return [p.frequency_hz for p in finals[-1].peaks], list(estimator.pass_spectra)
+    out = {}
+    for channel in channels:
+        config = channel_config(channel, result.deck_length_m)
+        if channel == "lateral":
+            config = config.replace(peak_count=3)
+        estimator = OnlineEstimator.for_scenario(config, scenario)
+        finals = [e for e in feed_crossing(estimator, result) if e.final]
+        out[channel] = ([p.frequency_hz for p in finals[-1].peaks], list(estimator.pass_spectra))
+    return out
 
 
 def references_hz(peaks_hz: Sequence[float], channel: str) -> list[float]:
@@ -99,7 +105,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--passes", type=int, default=5)
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--channel", choices=tuple(SPECS), default="lateral")
+    parser.add_argument(
+        "--channel",
+        nargs="+",
+        choices=tuple(SPECS),
+        default=list(SPECS),
+        help="IMU channels (from the same campaigns)",
+    )
     parser.add_argument(
         "--window", type=float, default=0.2, help="search +-this fraction around a reference"
     )
@@ -107,23 +119,32 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
     if args.passes < 2:
         parser.error("--passes must be at least 2 (the jackknife leaves one out)")
-    spec = SPECS[args.channel]
-    jobs = [(args.seed, (), args.passes, args.channel)] + [
-        (args.seed + 1000 * (k + 1), lost, args.passes, args.channel)
+    channels = tuple(args.channel)
+    jobs = [(args.seed, (), args.passes, channels)] + [
+        (args.seed + 1000 * (k + 1), lost, args.passes, channels)
         for k, lost in enumerate(DAMAGES.values())
     ]
     with ProcessPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
         campaigns = list(pool.map(campaign, jobs))
+    for channel in channels:
+        report(channel, [c[channel] for c in campaigns], args.passes, args.window)
+
+
+def report(
+    channel: str, campaigns: list[tuple[list[float], list[Any]]], passes: int, window: float
+) -> None:
+    """Print one channel's comparison: the intact campaign against each damaged one."""
+    spec = SPECS[channel]
     intact_modes = model_modes((), spec.kind)
     damaged_modes = {name: model_modes(lost, spec.kind) for name, lost in DAMAGES.items()}
-    references = references_hz(campaigns[0][0], args.channel)
+    references = references_hz(campaigns[0][0], channel)
     print(
-        f"change detection, KPH 72 km/h, {args.passes} passes per campaign, {args.channel} "
+        f"change detection, KPH 72 km/h, {passes} passes per campaign, {channel} "
         "channel; frequency of the all-pass average, jackknife standard error over passes"
     )
     for mode, reference in enumerate(references):
         label = f"{spec.label}{mode + 1}"
-        before = jackknife_frequency(campaigns[0][1], reference, window_fraction=args.window)
+        before = jackknife_frequency(campaigns[0][1], reference, window_fraction=window)
         print(
             f"  intact {label}: {before.frequency_hz:.4f} +- {before.standard_error_hz:.4f} Hz "
             f"(model {intact_modes[mode]:.4f})"
@@ -132,10 +153,10 @@ def main(argv: Sequence[str] | None = None) -> None:
             model = damaged_modes[name]
             true_shift = 100.0 * (model[mode] - intact_modes[mode]) / intact_modes[mode]
             try:
-                after = jackknife_frequency(spectra, reference, window_fraction=args.window)
+                after = jackknife_frequency(spectra, reference, window_fraction=window)
             except IdentifyError as exc:
                 print(
-                    f"  {name}: {label} not found within {100 * args.window:g} % of "
+                    f"  {name}: {label} not found within {100 * window:g} % of "
                     f"{reference:.4f} Hz ({exc}); the model's {label} moved {true_shift:+.2f} %"
                 )
                 continue

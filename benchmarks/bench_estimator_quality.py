@@ -26,16 +26,16 @@ median and the 84th percentile of the error over the seeds and the share within 
 acceptance of issue #8 (median below 1.5 % with one pass and 0.5 % with five, for L1 and
 L2) is printed as met or not, from these numbers.
 
-``--channel vertical`` (or both: ``--channel lateral vertical``, from the same runs) scores
-the first two **vertical** modes V1, V2 from the IMU's vertical channel instead, in
-0.2-0.65 Hz (below the pylon and torsional modes at 0.70-0.74 Hz, which dominate that
-channel at the lane's eccentricity): ``estimator`` is ``EstimatorConfig.vertical`` (axle
+By default both channels are scored from the same runs (``--channel lateral`` or
+``--channel vertical`` for one): the vertical one scores the first two **vertical** modes V1,
+V2 from the IMU's vertical channel, in 0.2-0.65 Hz (below the pylon and torsional modes at
+0.70-0.74 Hz, which dominate that channel at the lane's eccentricity): ``estimator`` is ``EstimatorConfig.vertical`` (axle
 contact-point response with the road profile cancelled by the two axles,
 :mod:`sim_core.identify.vertical_contact`), ``no-cancel`` the same without the cancellation,
 ``paper`` one FFT of the raw vertical channel, ``SSI-cov`` pyOMA2 on the cancelled stream.
 
 Run: ``python benchmarks/bench_estimator_quality.py [--seeds 10] [--passes 5]
-[--speeds-kmh 72 ...] [--wind-mps 20 ...] [--channel lateral vertical] [--road-class A]
+[--speeds-kmh 72 ...] [--wind-mps 20 ...] [--channel lateral vertical] [--road-class C]
 [--figure PATH] [--jobs 2]``. Each 5-pass run simulates about 4 minutes (20-60 s of wall
 time on one core).
 """
@@ -391,9 +391,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument(
         "--channel",
         nargs="+",
-        default=["lateral"],
+        default=list(CHANNELS),
         choices=CHANNELS,
-        help="IMU channels to score (from the same runs)",
+        help="IMU channels to score (from the same runs; default both)",
     )
     parser.add_argument(
         "--road-class", default=None, help="ISO 8608 class of the road (default: the preset's)"
@@ -402,7 +402,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument(
         "--figure",
         type=Path,
-        help="write the first group's figure here (one per channel: PATH, PATH-vertical)",
+        help="write the first group's figure here (one per channel: PATH, PATH_vertical)",
     )
     args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
     with_ssi = _ssi_available()
@@ -441,7 +441,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                 for k, channel in enumerate(args.channel):
                     path = args.figure
                     if k:
-                        path = path.with_name(f"{path.stem}-{channel}{path.suffix}")
+                        path = path.with_name(f"{path.stem}_{channel}{path.suffix}")
                     figure(runs, args.passes, channel, path)
                     print(f"  figure: {path}")
                 args.figure = None
