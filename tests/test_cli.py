@@ -10,7 +10,17 @@ from pathlib import Path
 import pytest
 
 VBI = str(Path(sys.executable).with_name("vbi"))
-SUBCOMMANDS = ("modes", "wind", "simulate", "launch", "play", "identify", "info", "plot")
+SUBCOMMANDS = (
+    "modes",
+    "wind",
+    "simulate",
+    "launch",
+    "play",
+    "identify",
+    "compare",
+    "info",
+    "plot",
+)
 
 
 def vbi(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:

@@ -14,7 +14,11 @@ FILES = sorted((Path(__file__).resolve().parents[1] / "scenarios").glob("*.toml"
 
 
 def test_there_are_example_scenarios() -> None:
-    assert {f.name for f in FILES} >= {"kph_five_passes.toml", "kph_lost_stay.toml"}
+    assert {f.name for f in FILES} >= {
+        "kph_five_passes.toml",
+        "kph_lost_stay.toml",
+        "kph_lost_stays.toml",
+    }
 
 
 @pytest.mark.parametrize("path", FILES, ids=[f.stem for f in FILES])

@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from sim_core.identify.averaging import AveragedSpectrum
 from sim_core.identify.tracker import Estimate, EstimatorConfig, OnlineEstimator
 from vbi_ros import conversions, names
 from vbi_ros.bag.errors import BagError
@@ -24,7 +25,9 @@ from vbi_ros.results import modes_dicts
 
 @dataclass
 class IdentifyResult:
-    """Everything the estimator produced over a bag, and the ground truth if recorded."""
+    """Everything the estimator produced over a bag, and the ground truth if recorded;
+    ``pass_spectra``: each completed crossing's averaged spectrum (method welch with
+    ``combine_passes``), for the change detection of ``vbi compare``."""
 
     estimates: list[Estimate] = field(default_factory=list)
     imu_samples: int = 0
@@ -33,6 +36,7 @@ class IdentifyResult:
     resets: int = 0
     modes: list[dict[str, Any]] = field(default_factory=list)
     model: str = ""
+    pass_spectra: tuple[AveragedSpectrum, ...] = ()
 
     @property
     def result(self) -> Estimate | None:
@@ -91,4 +95,5 @@ def identify(
             result.modes = modes_dicts(msg)
     result.passes = estimator.passes_completed
     result.resets = estimator.resets
+    result.pass_spectra = estimator.pass_spectra
     return result

@@ -2,12 +2,13 @@
 
 The default graph (DESIGN.md, node table): ``recorder`` (with ``--record``, started first
 and stopped last, so it holds everything), ``wind``, ``simulator`` (the run ends when it
-ends) and ``estimator``; ``--vertical`` adds ``estimator_vertical``, the same node on the IMU's
-vertical channel (``channel:=vertical``). Every node gets the scenario (``--preset`` or ``--scenario``) and
-``--seed``; ``--params FILE`` (a ROS parameter file, ``node: ros__parameters:``) comes after
-them, so it can override any parameter. ``--launch FILE`` replaces the default graph by a
-``launch_ros``-style YAML description (see :mod:`vbi_ros.launcher`). At the end the
-estimators' final estimates are printed next to the bridge model's nearest modes.
+ends) and ``estimator``; ``--vertical`` adds ``estimator_vertical``, the same node on the
+IMU's vertical channel (``channel:=vertical``). Every node gets the scenario (``--preset``
+or ``--scenario``) and ``--seed``; ``--params FILE`` (a ROS parameter file, ``node:
+ros__parameters:``) comes after them, so it can override any parameter. ``--launch FILE``
+replaces the default graph by a ``launch_ros``-style YAML description (see
+:mod:`vbi_ros.launcher`). At the end the estimators' final estimates are printed next to
+the bridge model's nearest modes.
 """
 
 from __future__ import annotations
