@@ -21,14 +21,17 @@ Two methods (``method``):
   by ``overlap_fraction``, whose periodograms are averaged (:mod:`~sim_core.identify.
   averaging`), over the crossing so far and, with ``combine_passes``, over every completed
   crossing since the last reset. Each estimate reports how many windows and passes it
-  combined. With ``remove_vehicle`` (lateral channel), the test car's own sway and roll
-  response is first taken out: the averaged signal is the lateral contact-point
-  acceleration recovered from the IMU's lateral specific force and gyro through the car's
-  known sway equation (:mod:`~sim_core.identify.vehicle_removal`, after Yang et al. 2018's
-  contact-point response), which cancels the car's resonances; the estimator then needs the
-  car's model (:meth:`OnlineEstimator.for_scenario`). Peaks carry the confidence of
-  :mod:`~sim_core.identify.confidence` (SNR over a statistical threshold, prominence,
-  support and spread across windows): *confirmed* or *tentative*.
+  combined. With ``remove_vehicle``, the test car's own response is first taken out. On the
+  lateral channel the averaged signal is the lateral contact-point acceleration recovered
+  from the IMU's lateral specific force and gyro through the car's known sway equation
+  (:mod:`~sim_core.identify.vehicle_removal`, after Yang et al. 2018's contact-point
+  response), which cancels the car's resonances. On the vertical channel it is the front
+  axle's deck acceleration from the car's bounce and pitch rows, with the road profile
+  cancelled by the two axles (``cancel_roughness``; the car's speed is the least-squares
+  slope of its stations over the pass, :mod:`~sim_core.identify.vertical_contact`). The
+  estimator then needs the car's model (:meth:`OnlineEstimator.for_scenario`). Peaks carry
+  the confidence of :mod:`~sim_core.identify.confidence` (SNR over a statistical threshold,
+  prominence, support and spread across windows): *confirmed* or *tentative*.
 * ``"window"``: one Hann-windowed record of at most ``window_s`` (the paper's single FFT of
   a crossing). Confidence (approximate, a heuristic): ``snr_db`` is the peak over the
   median amplitude of the band, ``confidence = clip((snr_db - 3) / 12, 0, 1)``; a peak is

@@ -211,7 +211,8 @@ def band_weight(
     return w
 
 
-def _detrended(x: NDArray[np.float64]) -> NDArray[np.float64]:
+def detrended(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``x`` less its least-squares line (the record's mean and linear trend)."""
     ramp = np.arange(x.size, dtype=np.float64)
     slope, intercept = np.polyfit(ramp, x, 1)
     return np.asarray(x - (slope * ramp + intercept), dtype=np.float64)
@@ -263,8 +264,8 @@ def recover_lateral_contact(
     iw = 2j * np.pi * f
     weight = band_weight(f, cfg.low_cut_hz, cfg.high_cut_hz)
     keep = weight > 0.0
-    Fy = np.fft.rfft(_detrended(fy), nfft)
-    rates = [np.fft.rfft(_detrended(gyro[:, axis]), nfft) for axis in (0, 1)]
+    Fy = np.fft.rfft(detrended(fy), nfft)
+    rates = [np.fft.rfft(detrended(gyro[:, axis]), nfft) for axis in (0, 1)]
     # angular accelerations (i w G) and angles (G / i w), on (phi, theta)
     angular_acc = [iw * g for g in rates]
     angles = [np.zeros_like(g) for g in rates]

@@ -55,7 +55,7 @@ from numpy.typing import ArrayLike, NDArray
 from sim_core.config import ConfigBase, param
 from sim_core.errors import ConfigError
 from sim_core.identify.errors import IdentifyError, SpectrumInputError
-from sim_core.identify.vehicle_removal import _detrended, band_weight
+from sim_core.identify.vehicle_removal import band_weight, detrended
 from sim_core.vehicle.model import DIRECTION_Z, VehicleModel
 
 #: The body DOFs whose rows give the axle contacts, and the gyro axis of each rotation.
@@ -266,8 +266,8 @@ def recover_vertical_contact(
     iw = 2j * np.pi * f
     weight = band_weight(f, cfg.low_cut_hz, cfg.high_cut_hz)
     keep = weight > 0.0
-    Fz = np.fft.rfft(_detrended(fz), nfft)
-    angular_acc = [iw * np.fft.rfft(_detrended(gyro[:, axis]), nfft) for axis in (0, 1)]
+    Fz = np.fft.rfft(detrended(fz), nfft)
+    angular_acc = [iw * np.fft.rfft(detrended(gyro[:, axis]), nfft) for axis in (0, 1)]
     bounce_acc = Fz
     if cfg.lever_arm_correction:
         bounce_acc = Fz - sum(vert.mount_vector[1 + j] * angular_acc[j] for j in range(2))

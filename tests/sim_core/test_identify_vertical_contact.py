@@ -26,9 +26,8 @@ from sim_core.identify.vertical_contact import (
 from sim_core.scenario import preset
 from sim_core.vehicle.config import G_MPS2
 from sim_core.vehicle.model import DIRECTION_Z, VehicleGroup, VehicleModel
+from tests.sim_core.test_identify_vehicle_removal import DURATION_S, RATE_HZ, car_model, ramp
 
-RATE_HZ = 200.0
-DURATION_S = 60.0
 SPEED_MPS = 20.0
 DECK_TONES = ((0.28, 0.02), (0.55, 0.005), (0.74, 0.002))  # (Hz, m): deck displacement
 #: Road profile per wheel track: (wavelength m, amplitude m, phase rad); about class A.
@@ -36,18 +35,6 @@ PROFILE = {
     0: ((55.0, 0.004, 0.3), (23.0, 0.0015, 1.1), (9.0, 0.0006, 2.0), (4.1, 0.0003, 0.7)),
     1: ((48.0, 0.0035, 2.4), (19.0, 0.0012, 0.2), (7.3, 0.0005, 1.4), (3.3, 0.0002, 2.9)),
 }
-
-
-def car_model() -> VehicleModel:
-    return VehicleModel.from_config(preset("kph").test_car)
-
-
-def ramp(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A smooth start over the first 5 s (value and rate), so the car starts at rest."""
-    s = np.clip(t / 5.0, 0.0, 1.0)
-    value = s * s * (3 - 2 * s)
-    rate = np.where(t < 5.0, 6 * s * (1 - s) / 5.0, 0.0)
-    return value, rate
 
 
 def profile(track: int, x_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
