@@ -92,8 +92,10 @@ def test_the_node_fed_by_play_gives_what_identify_gives(
     """Also for the vertical channel: the node takes that channel's defaults
     (``EstimatorConfig.vertical``, the car's bounce and pitch removed, the road cancelled)
     and publishes on its own topic."""
+    # The drive bag's 2.5 s on its short deck resolve 1 Hz: the vertical band is widened.
+    settings = {**ESTIMATOR, **({"band_high_hz": 2.0} if channel == "vertical" else {})}
     config = estimator_config(
-        scenario_module.preset("kph"), [f"{k}={v}" for k, v in ESTIMATOR.items()], channel
+        scenario_module.preset("kph"), [f"{k}={v}" for k, v in settings.items()], channel
     )
     assert config.channel == channel
     offline = identify(
@@ -101,8 +103,11 @@ def test_the_node_fed_by_play_gives_what_identify_gives(
     ).estimates
     assert len(offline) >= 3 and offline[-1].final
     assert any(e.peaks for e in offline)
-    settings = {**ESTIMATOR, "channel": channel}
-    params = [arg for key, value in settings.items() for arg in ("-p", f"{key}:={value}")]
+    params = [
+        arg
+        for key, value in {**settings, "channel": channel}.items()
+        for arg in ("-p", f"{key}:={value}")
+    ]
     estimator = spawn(["-m", "vbi_ros.nodes.estimator_node", "--ros-args", *params])
     topic = names.LATERAL_FREQUENCIES if channel == "lateral" else names.VERTICAL_FREQUENCIES
     out = tmp_path / "estimates"
