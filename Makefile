@@ -59,9 +59,10 @@ demo figures bag: export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 demo: setup
 	$(VBI) modes --preset kph --count 12
 	rm -rf $(OUT)/demo && mkdir -p $(OUT)/demo
-	$(VBI) launch --preset kph --real-time-factor $(RTF) --record $(OUT)/demo/bag
+	$(VBI) launch --preset kph --real-time-factor $(RTF) --vertical --record $(OUT)/demo/bag
 	$(VBI) info $(OUT)/demo/bag
 	$(VBI) identify $(OUT)/demo/bag
+	$(VBI) identify --channel vertical $(OUT)/demo/bag
 	$(VBI) plot simulate --preset kph --out $(OUT)/demo/crossing.png
 	$(VBI) plot modes --preset kph --out $(OUT)/demo/modes.png
 	@echo "demo outputs in $(OUT)/demo: bag/, crossing.png, modes.png"

@@ -119,10 +119,14 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     if best is not None:
         kind = "final" if best.final else "last (crossing not finished)"
         if config.method == "welch":
+            removed = ""
+            if config.removes_vehicle:
+                cancelled = config.channel == "vertical" and config.cancel_roughness
+                removed = ", car removed" + (", road cancelled" if cancelled else "")
             span = (
-                f"{best.windows_combined} windows of {best.window_length_s:g} s from "
-                f"{best.passes_combined} pass{'es' if best.passes_combined != 1 else ''}"
-                f"{', car removed' if config.removes_vehicle else ''}"
+                f"{best.windows_combined} window{'s' if best.windows_combined != 1 else ''} "
+                f"of {best.window_length_s:g} s from {best.passes_combined} "
+                f"pass{'es' if best.passes_combined != 1 else ''}{removed}"
             )
         else:
             span = f"one window of {best.window_length_s:.2f} s"
