@@ -13,6 +13,9 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
+    # The Fast DDS profile that `vbi launch` gives its nodes (vbi_ros.launcher.FASTDDS_PROFILE),
+    # as the root pyproject.toml's package-data installs it.
+    package_data={PACKAGE: ["dds/*.xml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
