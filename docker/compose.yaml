@@ -18,6 +18,9 @@ x-node: &node
   environment:
     ROS_DOMAIN_ID: ${ROS_DOMAIN_ID:-0}
     ROS_AUTOMATIC_DISCOVERY_RANGE: SUBNET
+    # The 50 ms writer heartbeat that `vbi launch` gives its nodes (the image's copy of the
+    # repository is /opt/vbi); set it to docker/fastdds_peers.xml's path for unicast peers.
+    FASTRTPS_DEFAULT_PROFILES_FILE: ${FASTRTPS_DEFAULT_PROFILES_FILE:-/opt/vbi/ros2_pkgs/vbi_ros/vbi_ros/dds/fastdds_local.xml}
   stop_signal: SIGINT
   stop_grace_period: 20s
   restart: "no"
@@ -46,7 +49,13 @@ services:
     <<: *node
     entrypoint: [python, -m, vbi_ros.nodes.estimator_node]
     command:
-      [--ros-args, -r, "__node:=estimator_vertical", -p, "scenario:=${VBI_PRESET:-kph}", -p, "channel:=vertical"]
+      - --ros-args
+      - -r
+      - __node:=estimator_vertical
+      - -p
+      - "scenario:=${VBI_PRESET:-kph}"
+      - -p
+      - channel:=vertical
 
   simulator:
     <<: *node

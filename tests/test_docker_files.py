@@ -240,6 +240,26 @@ def test_the_fastdds_profile_is_a_unicast_discovery_profile() -> None:
     assert len(peers) >= 2
 
 
+#: Where the Dockerfile copies the repository (``WORKDIR /opt/vbi``, ``COPY . .``).
+IMAGE_REPO = "/opt/vbi"
+
+
+def _profile_env(service: dict) -> dict[str, str]:
+    """The service's Fast DDS profile variable, with the image's repository path mapped to
+    this checkout (so that a local run uses the same profile)."""
+    value = _interpolate(str(service["environment"]["FASTRTPS_DEFAULT_PROFILES_FILE"]))
+    return {"FASTRTPS_DEFAULT_PROFILES_FILE": value.replace(IMAGE_REPO, str(REPO), 1)}
+
+
+def test_the_services_get_the_heartbeat_profile_vbi_launch_gives() -> None:
+    from vbi_ros.launcher import FASTDDS_PROFILE
+
+    assert re.search(rf"^WORKDIR {IMAGE_REPO}$", DOCKERFILE.read_text(), re.MULTILINE)
+    for name, service in _compose()["services"].items():
+        local = Path(_profile_env(service)["FASTRTPS_DEFAULT_PROFILES_FILE"])
+        assert local.resolve() == FASTDDS_PROFILE.resolve(), name
+
+
 @pytest.mark.ros
 def test_the_compose_services_run_the_graph_as_processes(
     ros_env: dict[str, str], tmp_path: Path
@@ -262,7 +282,7 @@ def test_the_compose_services_run_the_graph_as_processes(
             cwd = bags if service.get("working_dir") == "/bags" else tmp_path
             running[name] = subprocess.Popen(
                 [sys.executable, *entrypoint[1:], *command],
-                env=ros_env,
+                env={**ros_env, **_profile_env(service)},
                 cwd=cwd,
                 stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE,

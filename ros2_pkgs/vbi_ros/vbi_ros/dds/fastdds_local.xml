@@ -14,7 +14,8 @@
   it costs about 20 heartbeats and 20 acknowledgements a second per writer and reader, next to
   thousands of samples. 50 ms keeps the end-of-run wait near 0.05 s (about 1 % of a 20 s run at
   factor 5), and a missed sample is asked for again long before the shallowest deep history
-  overwrites it (/clock keeps 1000 samples: 1 s at factor 5, less than the default 3 s).
+  overwrites it (/wind/field keeps 512 samples, 25 s of simulated time: 5 s of wall time at
+  factor 5; /clock and the IMU keep 10000).
 
   Everything else stays Fast DDS's and rmw_fastrtps_cpp's default: no participant profile
   (discovery is ROS_AUTOMATIC_DISCOVERY_RANGE's), and the ROS QoS of each publisher (reliability,
