@@ -298,8 +298,9 @@ def recover_vertical_contact(
         return np.asarray(np.fft.irfft(x, nfft, axis=-1)[..., :n], dtype=np.float64)
 
     deck = R[0]
-    cancelled = cfg.cancel_roughness and n_axle >= 2 and speed_mps is not None
+    cancelled = False
     if cfg.cancel_roughness and n_axle >= 2 and speed_mps is not None:
+        cancelled = True
         shift = np.exp(iw * (vert.wheelbase_m / speed_mps))  # e^(i w tau)
         divisor = shift - 1.0
         usable = keep & (np.abs(divisor) >= cfg.min_divisor)
@@ -308,7 +309,7 @@ def recover_vertical_contact(
     return VerticalContactResponse(
         axle_acceleration_mps2=back(R),
         deck_acceleration_mps2=back(deck),
-        roughness_cancelled=bool(cancelled),
+        roughness_cancelled=cancelled,
         sample_rate_hz=float(sample_rate_hz),
     )
 
