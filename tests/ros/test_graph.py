@@ -162,15 +162,8 @@ def test_killing_the_wind_node_stops_the_graph(ros_env: dict[str, str]) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="with the car removed the estimate finds the first lateral mode (0.657 Hz), but the "
-    "second (1.146 Hz) stays below the wind's force on the car and the 1.7 Hz modes (the "
-    "estimate is 0.657 and 1.66 Hz); see README, 'What the test car sees'",
-)
-def test_full_kph_crossing_identifies_the_lateral_modes(
-    ros_env: dict[str, str], tmp_path: Path
-) -> None:
+def _full_crossing(ros_env: dict[str, str], *options: str) -> dict:
+    """``vbi launch`` of one KPH crossing as fast as possible (plus ``options``): its JSON."""
     status, out, err = run_to_end(
         [
             "-m",
@@ -180,12 +173,25 @@ def test_full_kph_crossing_identifies_the_lateral_modes(
             "kph",
             "--real-time-factor",
             "0",
+            *options,
             "--json",
         ],
         ros_env,
     )
     assert status == 0, err[-3000:]
-    data = json.loads(out)
+    return json.loads(out)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="with the car removed the estimate finds the first lateral mode (0.657 Hz), but the "
+    "second (1.146 Hz) stays below the wind's force on the car and the 1.7 Hz modes (the "
+    "estimate is 0.657 and 1.66 Hz); see README, 'What the test car sees'",
+)
+def test_full_kph_crossing_identifies_the_lateral_modes(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    data = _full_crossing(ros_env)
     estimate = data["estimate"]
     lateral = sorted(m["frequency_hz"] for m in estimate["modes"] if m["kind"] == "lateral")
     peaks = sorted(p["frequency_hz"] for p in estimate["final_estimates"][-1]["peaks"])
@@ -200,22 +206,7 @@ def test_the_vertical_estimator_runs_beside_the_lateral_one(ros_env: dict[str, s
     from sim_core.identify.tracker import EstimatorConfig
     from sim_core.vbi.simulate import estimate_crossing
 
-    status, out, err = run_to_end(
-        [
-            "-m",
-            "vbi_ros.cli.main",
-            "launch",
-            "--preset",
-            "kph",
-            "--real-time-factor",
-            "0",
-            "--vertical",
-            "--json",
-        ],
-        ros_env,
-    )
-    assert status == 0, err[-3000:]
-    data = json.loads(out)
+    data = _full_crossing(ros_env, "--vertical")
     assert data["exit_codes"] == {
         "wind": 0,
         "simulator": 0,
