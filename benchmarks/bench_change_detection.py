@@ -18,7 +18,11 @@ vertical modes V1 and V2, which a lost stay moves most: ``EstimatorConfig.vertic
 (0.2-0.65 Hz, the car's bounce and pitch removed, the road cancelled by the two axles); the
 references are the intact campaign's two peaks.
 
-Run: ``python benchmarks/bench_change_detection.py [--passes 5] [--seed 1]
+A third campaign on the intact bridge (another seed) is compared the same way: a
+significant "change" there is a false alarm. ``--seeds N`` repeats everything with N
+independent seeds and prints, per mode and campaign, how often the shift was significant.
+
+Run: ``python benchmarks/bench_change_detection.py [--passes 5] [--seed 1] [--seeds 1]
 [--channel lateral vertical] [--window 0.2] [--jobs 2]`` (both channels by default, from the
 same campaigns).
 """
@@ -100,11 +104,17 @@ def model_modes(lost: tuple[int, ...], kind: str) -> list[float]:
     return [float(f) for f in np.asarray(modes.frequencies_hz)[kinds == kind][:2]]
 
 
+#: A second intact campaign on another day: a significant "change" against it is a false alarm.
+CONTROL = "intact again"
+
+
 def main(argv: Sequence[str] | None = None) -> None:
-    """Run the intact and the damaged campaigns and print the comparison."""
+    """Run the intact, control and damaged campaigns of each seed and print the comparison
+    (one seed) or the detection rates (several)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--passes", type=int, default=5)
-    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=1, help="the first seed")
+    parser.add_argument("--seeds", type=int, default=1, help="independent repetitions")
     parser.add_argument(
         "--channel",
         nargs="+",
@@ -119,54 +129,116 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
     if args.passes < 2:
         parser.error("--passes must be at least 2 (the jackknife leaves one out)")
+    if args.seeds < 1:
+        parser.error("--seeds must be at least 1")
     channels = tuple(args.channel)
-    jobs = [(args.seed, (), args.passes, channels)] + [
-        (args.seed + 1000 * (k + 1), lost, args.passes, channels)
-        for k, lost in enumerate(DAMAGES.values())
+    cases: list[tuple[str, tuple[int, ...], int]] = [("intact", (), 0), (CONTROL, (), 5000)]
+    cases += [(name, lost, 1000 * (k + 1)) for k, (name, lost) in enumerate(DAMAGES.items())]
+    seeds = range(args.seed, args.seed + args.seeds)
+    jobs = [
+        (seed + offset, lost, args.passes, channels) for seed in seeds for _, lost, offset in cases
     ]
     with ProcessPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
-        campaigns = list(pool.map(campaign, jobs))
+        done = list(pool.map(campaign, jobs))
+    names = [name for name, _, _ in cases]
+    per_seed = [
+        dict(zip(names, done[k : k + len(names)], strict=True))
+        for k in range(0, len(done), len(names))
+    ]
     for channel in channels:
-        report(channel, [c[channel] for c in campaigns], args.passes, args.window)
-
-
-def report(
-    channel: str, campaigns: list[tuple[list[float], list[Any]]], passes: int, window: float
-) -> None:
-    """Print one channel's comparison: the intact campaign against each damaged one."""
-    spec = SPECS[channel]
-    intact_modes = model_modes((), spec.kind)
-    damaged_modes = {name: model_modes(lost, spec.kind) for name, lost in DAMAGES.items()}
-    references = references_hz(campaigns[0][0], channel)
-    print(
-        f"change detection, KPH 72 km/h, {passes} passes per campaign, {channel} "
-        "channel; frequency of the all-pass average, jackknife standard error over passes"
-    )
-    for mode, reference in enumerate(references):
-        label = f"{spec.label}{mode + 1}"
-        before = jackknife_frequency(campaigns[0][1], reference, window_fraction=window)
+        spec = SPECS[channel]
+        truth = {name: model_modes(lost, spec.kind) for name, lost, _ in cases}
+        rows = [
+            compare(channel, {n: c[channel] for n, c in runs.items()}, args.window)
+            for runs in per_seed
+        ]
         print(
-            f"  intact {label}: {before.frequency_hz:.4f} +- {before.standard_error_hz:.4f} Hz "
-            f"(model {intact_modes[mode]:.4f})"
+            f"change detection, KPH 72 km/h, {args.passes} passes per campaign, {channel} "
+            "channel; frequency of the all-pass average, jackknife standard error over passes"
         )
-        for name, (_, spectra) in zip(DAMAGES, campaigns[1:], strict=True):
-            model = damaged_modes[name]
-            true_shift = 100.0 * (model[mode] - intact_modes[mode]) / intact_modes[mode]
+        if args.seeds == 1:
+            print_one(rows[0], truth, spec.label, args.window)
+        else:
+            print_rates(rows, truth, spec.label, seeds)
+
+
+def compare(
+    channel: str, runs: dict[str, tuple[list[float], list[Any]]], window: float
+) -> list[dict[str, Any]]:
+    """Each mode of the intact campaign against every other campaign of one seed."""
+    out = []
+    for mode, reference in enumerate(references_hz(runs["intact"][0], channel)):
+        before = jackknife_frequency(runs["intact"][1], reference, window_fraction=window)
+        for name, (_, spectra) in runs.items():
+            if name == "intact":
+                continue
+            row: dict[str, Any] = {"mode": mode, "case": name, "before": before, "ref": reference}
             try:
                 after = jackknife_frequency(spectra, reference, window_fraction=window)
             except IdentifyError as exc:
+                row["error"] = str(exc)
+            else:
+                row["after"] = after
+                row["change"] = detect_change(before, after)
+            out.append(row)
+    return out
+
+
+def _model_shift(truth: dict[str, list[float]], case: str, mode: int) -> float:
+    return 100.0 * (truth[case][mode] - truth["intact"][mode]) / truth["intact"][mode]
+
+
+def print_one(
+    rows: list[dict[str, Any]], truth: dict[str, list[float]], label: str, window: float
+) -> None:
+    """One seed: each campaign's estimate, shift and verdict."""
+    for mode in sorted({r["mode"] for r in rows}):
+        first = next(r for r in rows if r["mode"] == mode)
+        before = first["before"]
+        print(
+            f"  intact {label}{mode + 1}: {before.frequency_hz:.4f} +- "
+            f"{before.standard_error_hz:.4f} Hz (model {truth['intact'][mode]:.4f})"
+        )
+        for row in (r for r in rows if r["mode"] == mode):
+            name = row["case"]
+            moved = f"the model's {label}{mode + 1} moved {_model_shift(truth, name, mode):+.2f} %"
+            if "error" in row:
                 print(
-                    f"  {name}: {label} not found within {100 * window:g} % of "
-                    f"{reference:.4f} Hz ({exc}); the model's {label} moved {true_shift:+.2f} %"
+                    f"  {name}: {label}{mode + 1} not found within {100 * window:g} % of "
+                    f"{row['ref']:.4f} Hz ({row['error']}); {moved}"
                 )
                 continue
-            change = detect_change(before, after)
+            after, change = row["after"], row["change"]
             print(
-                f"  {name}: {label} {after.frequency_hz:.4f} +- {after.standard_error_hz:.4f} "
-                f"Hz -> shift {change.shift_percent:+.2f} %, t = {change.z_score:+.2f}, p = "
-                f"{change.p_value:.3g}: "
-                f"{'SIGNIFICANT' if change.significant else 'not significant'} at 1 %; the "
-                f"model's {label} moved {true_shift:+.2f} % ({model[mode]:.4f} Hz)"
+                f"  {name}: {label}{mode + 1} {after.frequency_hz:.4f} +- "
+                f"{after.standard_error_hz:.4f} Hz -> shift {change.shift_percent:+.2f} %, "
+                f"t = {change.z_score:+.2f}, p = {change.p_value:.3g}: "
+                f"{'SIGNIFICANT' if change.significant else 'not significant'} at 1 %; {moved}"
+            )
+
+
+def print_rates(
+    rows: list[list[dict[str, Any]]],
+    truth: dict[str, list[float]],
+    label: str,
+    seeds: range,
+) -> None:
+    """Several seeds: per mode and campaign, how often the shift was significant (for the
+    control campaign, a false alarm) and the median estimated shift."""
+    print(f"  {len(seeds)} seeds ({seeds.start}-{seeds.stop - 1}); significant at 1 %:")
+    head = ("mode", "campaign", "model shift", "median est.", "significant", "not found")
+    print("  {:5s} {:18s} {:>11s} {:>11s} {:>12s} {:>9s}".format(*head))
+    flat = [r for seed_rows in rows for r in seed_rows]
+    for mode in sorted({r["mode"] for r in flat}):
+        for case in dict.fromkeys(r["case"] for r in flat):
+            picked = [r for r in flat if r["mode"] == mode and r["case"] == case]
+            found = [r for r in picked if "change" in r]
+            shifts = [r["change"].shift_percent for r in found]
+            hits = sum(r["change"].significant for r in found)
+            median = f"{np.median(shifts):+.2f} %" if shifts else "-"
+            print(
+                f"  {label}{mode + 1:<4d} {case:18s} {_model_shift(truth, case, mode):+10.2f} % "
+                f"{median:>11s} {hits:>7d} of {len(picked):<2d} {len(picked) - len(found):>9d}"
             )
 
 
