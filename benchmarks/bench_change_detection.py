@@ -85,14 +85,11 @@ def campaign(
 
 def references_hz(peaks_hz: Sequence[float], channel: str) -> list[float]:
     """The intact campaign's modes from its all-pass peaks: the lowest below 1 Hz (L1) on
-    the lateral channel, the two peaks (V1, V2) on the vertical one."""
+    the lateral channel, the two peaks (V1, V2) on the vertical one; fewer if it has fewer
+    (a seed without them then has no rows for them)."""
     if channel == "lateral":
         low = [f for f in peaks_hz if f < 1.0]
-        if not low:
-            raise RuntimeError("the intact campaign has no peak below 1 Hz")
-        return [min(low)]
-    if len(peaks_hz) < 2:
-        raise RuntimeError(f"the intact campaign has {len(peaks_hz)} vertical peaks, not two")
+        return [min(low)] if low else []
     return sorted(peaks_hz)[:2]
 
 
@@ -168,11 +165,19 @@ def compare(
     """Each mode of the intact campaign against every other campaign of one seed."""
     out = []
     for mode, reference in enumerate(references_hz(runs["intact"][0], channel)):
-        before = jackknife_frequency(runs["intact"][1], reference, window_fraction=window)
+        missing = ""
+        try:
+            before = jackknife_frequency(runs["intact"][1], reference, window_fraction=window)
+        except IdentifyError as exc:  # a leave-one-out average of the intact passes lost it
+            before, missing = None, f"intact campaign: {exc}"
         for name, (_, spectra) in runs.items():
             if name == "intact":
                 continue
             row: dict[str, Any] = {"mode": mode, "case": name, "before": before, "ref": reference}
+            if before is None:
+                row["error"] = missing
+                out.append(row)
+                continue
             try:
                 after = jackknife_frequency(spectra, reference, window_fraction=window)
             except IdentifyError as exc:
@@ -195,6 +200,9 @@ def print_one(
     for mode in sorted({r["mode"] for r in rows}):
         first = next(r for r in rows if r["mode"] == mode)
         before = first["before"]
+        if before is None:
+            print(f"  intact {label}{mode + 1}: {first['error']}")
+            continue
         print(
             f"  intact {label}{mode + 1}: {before.frequency_hz:.4f} +- "
             f"{before.standard_error_hz:.4f} Hz (model {truth['intact'][mode]:.4f})"
