@@ -87,7 +87,9 @@ def test_a_lower_frequency_is_a_significant_change(bags: dict[str, Path]) -> Non
     assert row["before_hz"] == pytest.approx(0.8, rel=0.02)
     assert row["shift_percent"] == pytest.approx(-5.0, abs=1.5)
     assert row["before_se_hz"] > 0 and row["after_se_hz"] > 0
-    assert row["significant"] and row["p_value"] < 0.01
+    assert row["significant"] and row["p_value"] < 0.01 and row["error"] is None
+    # every row has the same fields, whether compared or not
+    assert all(set(r) == set(row) for r in data["changes"])
 
 
 def test_the_same_frequency_is_no_change(bags: dict[str, Path]) -> None:

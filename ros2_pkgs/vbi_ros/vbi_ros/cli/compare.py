@@ -64,6 +64,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: A change row's fields besides ``reference_hz`` (all None when ``error`` says why).
+_ROW_FIELDS = (
+    "before_hz",
+    "before_se_hz",
+    "after_hz",
+    "after_se_hz",
+    "shift_hz",
+    "shift_percent",
+    "t",
+    "dof",
+    "p_value",
+    "significant",
+    "error",
+)
+
+
 def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
@@ -106,7 +122,7 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     change_config = ChangeConfig(significance_level=args.level)
     rows = []
     for reference in references:
-        row: dict[str, Any] = {"reference_hz": reference, "error": None}
+        row: dict[str, Any] = {"reference_hz": reference, **dict.fromkeys(_ROW_FIELDS)}
         try:
             f1 = jackknife_frequency(before.pass_spectra, reference, window_fraction=args.window)
             f2 = jackknife_frequency(after.pass_spectra, reference, window_fraction=args.window)
