@@ -37,8 +37,6 @@ NODE_EXECUTABLES = {
     "recorder": "recorder_node",
 }
 DEFAULT_NODES = ("wind", "simulator", "estimator")
-#: Parameters of a node that the graph sets by its name (the executable's come first).
-NODE_DEFAULTS: dict[str, dict[str, Any]] = {"estimator_vertical": {"channel": "vertical"}}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -162,9 +160,10 @@ def build_graph(
         },
         "estimator_node": {"result_file": str(result_file)},
     }
+    # Parameters that a node gets by its name, after its executable's.
     by_name: dict[str, dict[str, Any]] = {
         "estimator_vertical": {
-            **NODE_DEFAULTS["estimator_vertical"],
+            "channel": "vertical",
             "result_file": str(vertical_result_file(result_file)),
         }
     }
