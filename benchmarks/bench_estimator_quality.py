@@ -61,14 +61,12 @@ from typing import Any  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from sim_core.identify.tracker import Estimate, EstimatorConfig  # noqa: E402
-from sim_core.identify.vehicle_removal import (  # noqa: E402
-    LateralContactModel,
-    recover_lateral_contact,
-)
-from sim_core.identify.vertical_contact import (  # noqa: E402
-    VerticalContactModel,
-    recover_vertical_contact,
+from sim_core.identify.tracker import (  # noqa: E402
+    CHANNEL_AXIS,
+    CONTACT_MODEL,
+    Estimate,
+    EstimatorConfig,
+    contact_response,
 )
 from sim_core.scenario import Scenario, preset  # noqa: E402
 from sim_core.vbi.simulate import estimate_crossing, run_crossing  # noqa: E402
@@ -78,7 +76,6 @@ SSI_RATE_HZ = 20.0
 SSI_BLOCK_ROWS = 80
 SSI_MAX_ORDER = 60
 TARGETS = {1: 0.015, 5: 0.005}  # issue #8: median error with one and with five passes
-CHANNELS = ("lateral", "vertical")
 
 
 @dataclass(frozen=True)
@@ -250,21 +247,13 @@ def _contact(
     """One pass's on-bridge stream with the car removed, as the estimator analyses it (for
     SSI-cov): the lateral contact response, or the vertical one with the road cancelled."""
     on = result.on_bridge & (result.pass_index == pass_index)
-    gyro = result.imu_angular_velocity_rps[on]
-    if channel == "lateral":
-        return recover_lateral_contact(
-            result.imu_specific_force_mps2[on, 1],
-            gyro,
-            rate_hz,
-            LateralContactModel.from_scenario(scenario),
-        ).acceleration_mps2
-    return recover_vertical_contact(
-        result.imu_specific_force_mps2[on, 2],
-        gyro,
+    return contact_response(
+        result.imu_specific_force_mps2[on, CHANNEL_AXIS[channel]],
+        result.imu_angular_velocity_rps[on],
         rate_hz,
-        VerticalContactModel.from_scenario(scenario),
+        CONTACT_MODEL[channel].from_scenario(scenario),
         speed_mps=scenario.test_car.speed_mps,
-    ).deck_acceleration_mps2
+    )
 
 
 def errors(
@@ -392,8 +381,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument(
         "--channel",
         nargs="+",
-        default=list(CHANNELS),
-        choices=CHANNELS,
+        default=list(SPECS),
+        choices=tuple(SPECS),
         help="IMU channels to score (from the same runs; default both)",
     )
     parser.add_argument(

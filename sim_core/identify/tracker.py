@@ -260,7 +260,7 @@ class OnlineEstimator:
                 "remove_vehicle needs the test car's model: build the estimator with "
                 "OnlineEstimator.for_scenario(config, scenario), or set remove_vehicle false"
             )
-        wanted = _CONTACT_MODEL[config.channel]
+        wanted = CONTACT_MODEL[config.channel]
         if config.removes_vehicle and not isinstance(vehicle, wanted):
             raise IdentifyError(
                 f"the {config.channel} channel needs a {wanted.__name__}, not "
@@ -278,7 +278,7 @@ class OnlineEstimator:
         ``remove_vehicle``; the model is taken only when the config uses it)."""
         if not config.removes_vehicle:
             return cls(config, None)
-        return cls(config, _CONTACT_MODEL[config.channel].from_scenario(scenario))
+        return cls(config, CONTACT_MODEL[config.channel].from_scenario(scenario))
 
     def reset(self) -> None:
         """Forget all samples and estimates (also done on a jump back in time)."""
@@ -429,19 +429,16 @@ class OnlineEstimator:
         x = np.asarray(self._pass.value, dtype=np.float64)
         spacing_s = float(np.median(np.diff(t))) / NS_PER_S
         rate_hz = 1.0 / spacing_s
-        if isinstance(self.vehicle, LateralContactModel):
-            gyro = np.asarray(self._pass.gyro, dtype=np.float64)
-            x = recover_lateral_contact(x, gyro, rate_hz, self.vehicle).acceleration_mps2
-        elif isinstance(self.vehicle, VerticalContactModel):
-            gyro = np.asarray(self._pass.gyro, dtype=np.float64)
-            x = recover_vertical_contact(
+        if self.vehicle is not None:
+            vertical = isinstance(self.vehicle, VerticalContactModel)
+            x = contact_response(
                 x,
-                gyro,
+                np.asarray(self._pass.gyro, dtype=np.float64),
                 rate_hz,
                 self.vehicle,
-                speed_mps=self._speed_mps(t),
-                config=VerticalRecoveryConfig(cancel_roughness=cfg.cancel_roughness),
-            ).deck_acceleration_mps2
+                speed_mps=self._speed_mps(t) if vertical else None,
+                cancel_roughness=cfg.cancel_roughness,
+            )
         averaging = self._averaging
         if averaging.band_high_hz > 0.5 * rate_hz:
             averaging = averaging.replace(band_high_hz=0.5 * rate_hz)
@@ -515,10 +512,37 @@ class OnlineEstimator:
 
 
 #: The contact model each channel's vehicle removal needs.
-_CONTACT_MODEL: dict[str, type[LateralContactModel] | type[VerticalContactModel]] = {
+CONTACT_MODEL: dict[str, type[LateralContactModel] | type[VerticalContactModel]] = {
     "lateral": LateralContactModel,
     "vertical": VerticalContactModel,
 }
+
+
+def contact_response(
+    specific_force_mps2: NDArray[np.float64],
+    angular_velocity_rps: NDArray[np.float64],
+    sample_rate_hz: float,
+    vehicle: LateralContactModel | VerticalContactModel,
+    *,
+    speed_mps: float | None = None,
+    cancel_roughness: bool = True,
+) -> NDArray[np.float64]:
+    """One channel's record with the car removed, as method welch analyses it: the lateral
+    contact acceleration (:func:`recover_lateral_contact`) for a lateral model, the front
+    axle's deck acceleration (:func:`recover_vertical_contact`, the road cancelled when
+    ``cancel_roughness`` and ``speed_mps`` allow) for a vertical one; m/s^2."""
+    if isinstance(vehicle, LateralContactModel):
+        return recover_lateral_contact(
+            specific_force_mps2, angular_velocity_rps, sample_rate_hz, vehicle
+        ).acceleration_mps2
+    return recover_vertical_contact(
+        specific_force_mps2,
+        angular_velocity_rps,
+        sample_rate_hz,
+        vehicle,
+        speed_mps=speed_mps,
+        config=VerticalRecoveryConfig(cancel_roughness=cancel_roughness),
+    ).deck_acceleration_mps2
 
 
 def _prominence(spectrum: Spectrum, f_hz: float) -> float:
