@@ -23,22 +23,21 @@ from typing import Any
 
 from sim_core.identify.confidence import ChangeConfig, detect_change, jackknife_frequency
 from sim_core.identify.errors import IdentifyError
-from sim_core.identify.tracker import CHANNEL_AXIS
-from vbi_ros import names
-from vbi_ros.bag.identify import IdentifyResult, identify
+from vbi_ros.bag.identify import IdentifyResult
 from vbi_ros.bag.reader import BagReader
 from vbi_ros.cli.common import CliError, CommandResult, Progress
-from vbi_ros.cli.identify import estimator_config
+from vbi_ros.cli.identify import add_estimator_arguments, estimator_config, identify_bag
 from vbi_ros.cli.info import warn
 
 HELP = "compare two campaigns' frequencies (two bags of several crossings): shift, significance"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The two bags, the channel, the search window, the level and ``--set`` overrides."""
+    """The two bags, the search window and the level, and ``vbi identify``'s estimator
+    options (topics, channel, ``--set``) for both."""
     parser.add_argument("before", metavar="BEFORE", help="bag of the reference campaign")
     parser.add_argument("after", metavar="AFTER", help="bag of the campaign to compare")
-    parser.add_argument("--channel", choices=tuple(CHANNEL_AXIS), default="lateral")
+    add_estimator_arguments(parser)  # topics, --channel, --set: as vbi identify, for both bags
     parser.add_argument(
         "--window",
         type=float,
@@ -52,15 +51,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=0.01,
         metavar="P",
         help="two-sided p-value below which a shift is significant (default 0.01)",
-    )
-    parser.add_argument("--imu-topic", default=names.IMU, help=f"default {names.IMU}")
-    parser.add_argument("--odom-topic", default=names.ODOMETRY, help=f"default {names.ODOMETRY}")
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="estimator setting for both bags (fields of EstimatorConfig)",
     )
 
 
@@ -88,13 +78,7 @@ def _campaign(
     reader: BagReader, path: str, args: argparse.Namespace, scenario: Any, config: Any
 ) -> IdentifyResult:
     warn("compare", list(reader.warnings))
-    found = identify(
-        reader,
-        config,
-        imu_topic=args.imu_topic,
-        odometry_topic=args.odom_topic,
-        scenario=scenario,
-    )
+    found = identify_bag(reader, config, args, scenario)
     if len(found.pass_spectra) < 2:
         raise CliError(
             f"{path}: {len(found.pass_spectra)} complete crossing(s); comparing needs two or "

@@ -20,7 +20,7 @@ import yaml
 from sim_core.config import from_mapping
 from sim_core.identify.tracker import CHANNEL_AXIS, EstimatorConfig
 from vbi_ros import names
-from vbi_ros.bag.identify import identify
+from vbi_ros.bag.identify import IdentifyResult, identify
 from vbi_ros.bag.reader import BagReader
 from vbi_ros.cli.common import CliError, CommandResult, Progress
 from vbi_ros.cli.info import warn
@@ -34,6 +34,12 @@ HELP = (
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """``BAG``, the topics, and ``--set`` overrides of the estimator settings."""
     parser.add_argument("bag", metavar="BAG", help="bag directory or .mcap file")
+    add_estimator_arguments(parser)
+
+
+def add_estimator_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of every command that runs the estimator over bags (``identify``,
+    ``compare``): the topics, the channel and ``--set`` overrides."""
     parser.add_argument("--imu-topic", default=names.IMU, help=f"default {names.IMU}")
     parser.add_argument("--odom-topic", default=names.ODOMETRY, help=f"default {names.ODOMETRY}")
     parser.add_argument(
@@ -64,13 +70,25 @@ def estimator_config(
         if not sep or key not in known:
             raise CliError(f"--set {item}: expected KEY=VALUE with KEY one of {', '.join(known)}")
         parsed[key] = yaml.safe_load(text)
+    # An unknown channel is the config's own ConfigError: one line, exit status 2.
     channel = str(parsed.get("channel", channel))
-    if channel not in CHANNEL_AXIS:
-        raise CliError(f"channel {channel!r}: expected one of {', '.join(CHANNEL_AXIS)}")
     base = EstimatorConfig.for_channel(channel, bridge_end_m=float(scenario.deck_length_m))
     values: dict[str, Any] = {name: getattr(base, name) for name in known}
     values.update(parsed)
     return from_mapping(EstimatorConfig, values, where="--set")
+
+
+def identify_bag(
+    reader: BagReader, config: EstimatorConfig, args: argparse.Namespace, scenario: Any
+) -> IdentifyResult:
+    """:func:`~vbi_ros.bag.identify.identify` on the topics that the command line names."""
+    return identify(
+        reader,
+        config,
+        imu_topic=args.imu_topic,
+        odometry_topic=args.odom_topic,
+        scenario=scenario,
+    )
 
 
 def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandResult:
@@ -78,13 +96,7 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     config = estimator_config(scenario, args.set, args.channel)
     reader = BagReader(args.bag)
     warnings = list(reader.warnings)
-    found = identify(
-        reader,
-        config,
-        imu_topic=args.imu_topic,
-        odometry_topic=args.odom_topic,
-        scenario=scenario,
-    )
+    found = identify_bag(reader, config, args, scenario)
     best = found.result
     if best is None:
         warnings.append(
