@@ -120,7 +120,7 @@ class EstimatorNode(Node):
         # The channel first: the other settings default to its own.
         declare_config(self, EstimatorConfig(), only=("channel",))
         channel = str(self.get_parameter("channel").value)
-        base = estimator_defaults(scenario, channel if channel in RESULT_TOPICS else "lateral")
+        base = estimator_defaults(scenario, channel)  # an unknown channel: ConfigError, exit 2
         declare_config(self, base)
         self.config = config_from_parameters(self, EstimatorConfig, base)
         self.result_file = str(
