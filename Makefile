@@ -11,6 +11,11 @@ IFACE_STAMP := $(VENV)/.vbi-interfaces
 IFACE_DIR := ros2_pkgs/vbi_interfaces
 IFACE_SRC := $(wildcard $(IFACE_DIR)/msg/*.msg) $(IFACE_DIR)/CMakeLists.txt \
              $(IFACE_DIR)/package.xml $(IFACE_DIR)/pyproject.toml
+# tf2_msgs/msg/TFMessage (/tf, /tf_static), vendored from ros2/geometry2: there is no wheel.
+TF2_STAMP := $(VENV)/.vbi-tf2-msgs
+TF2_DIR := ros2_pkgs/tf2_msgs
+TF2_SRC := $(wildcard $(TF2_DIR)/msg/*.msg) $(TF2_DIR)/CMakeLists.txt \
+           $(TF2_DIR)/package.xml $(TF2_DIR)/pyproject.toml
 OUT ?= out
 RTF ?= 0
 PYTEST_ARGS ?=
@@ -22,7 +27,7 @@ unexport AMENT_PREFIX_PATH
 
 .PHONY: setup test test-fast lint demo figures bag bench clean
 
-setup: $(SETUP_STAMP) $(IFACE_STAMP)
+setup: $(SETUP_STAMP) $(IFACE_STAMP) $(TF2_STAMP)
 
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
@@ -40,6 +45,13 @@ $(IFACE_STAMP): $(SETUP_STAMP) $(IFACE_SRC)
 	@echo "building $(IFACE_DIR) (about 30 s)"
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VPY) -m pip install --quiet \
 	  --disable-pip-version-check --no-build-isolation ./$(IFACE_DIR)
+	touch $@
+
+# Built after vbi_interfaces, which installs cmake and g++ when they are missing.
+$(TF2_STAMP): $(IFACE_STAMP) $(TF2_SRC)
+	@echo "building $(TF2_DIR) (about 30 s)"
+	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VPY) -m pip install --quiet \
+	  --disable-pip-version-check --no-build-isolation ./$(TF2_DIR)
 	touch $@
 
 lint: setup
@@ -90,4 +102,4 @@ bench: setup
 	$(VPY) benchmarks/run_all.py
 
 clean:
-	rm -rf $(OUT) $(IFACE_DIR)/build .pytest_cache .ruff_cache
+	rm -rf $(OUT) $(IFACE_DIR)/build $(TF2_DIR)/build .pytest_cache .ruff_cache
