@@ -12,8 +12,8 @@ starts from a preset and overrides some of its values::
     mean_speed_mps = 35.0
 
 Tables are the :class:`Scenario` fields (``bridge``, ``wind``, ``test_car``, ``traffic``,
-``imu``, ``road``, ``solver``); keys inside them are the fields of their config classes, in
-SI units. An unknown key, a wrong type or an out-of-range value raises
+``imu``, ``anemometer``, ``road``, ``solver``); keys inside them are the fields of their
+config classes, in SI units. An unknown key, a wrong type or an out-of-range value raises
 :class:`~sim_core.errors.ConfigError` naming the file and the key.
 """
 
@@ -39,9 +39,11 @@ from sim_core.road.config import for_preset as road_for_preset
 from sim_core.vbi.config import SolverConfig
 from sim_core.vbi.config import for_preset as solver_for_preset
 from sim_core.vehicle.config import (
+    AnemometerConfig,
     ImuConfig,
     TestCarConfig,
     TrafficConfig,
+    anemometer_for_preset,
     imu_for_preset,
     test_car_for_preset,
     traffic_for_preset,
@@ -66,6 +68,7 @@ class Scenario(ConfigBase):
     test_car: TestCarConfig
     traffic: TrafficConfig
     imu: ImuConfig
+    anemometer: AnemometerConfig
     road: RoadConfig
     solver: SolverConfig
 
@@ -106,6 +109,7 @@ _SECTIONS: dict[str, Callable[[str], Any]] = {
     "test_car": test_car_for_preset,
     "traffic": traffic_for_preset,
     "imu": imu_for_preset,
+    "anemometer": anemometer_for_preset,
     "road": road_for_preset,
     "solver": solver_for_preset,
 }

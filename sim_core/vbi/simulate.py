@@ -36,6 +36,7 @@ from sim_core.vbi.budget import check_crossing_memory
 from sim_core.vbi.coupling import CoupledSolver, VehicleLane
 from sim_core.vbi.errors import VbiError
 from sim_core.vbi.loads import NoVehicleLoad, VehicleLoad
+from sim_core.vehicle.anemometer import AnemometerModel
 from sim_core.vehicle.config import TestCarConfig, TrafficConfig
 from sim_core.vehicle.imu import ImuModel
 from sim_core.vehicle.model import DIRECTION_Y, DIRECTION_Z, VehicleGroup, VehicleModel
@@ -66,6 +67,9 @@ class CrossingResult:
         deck_lateral_m, deck_vertical_m: ground truth, the deck's displacement (K,) m in map
             axes (y left, z up) at the front axle's contact on the lane centre line, for
             every car model (see :meth:`CrossingSimulation.deck_motion_m`).
+        anemometer_t_s, anemometer_mps: the roof anemometer's readings (M,) s and (M, 3)
+            m/s, the air velocity relative to its head in body FLU
+            (:mod:`sim_core.vehicle.anemometer`); empty when it is disabled.
         iterations: vehicle solves per time step (n_steps,).
         pass_index: the pass each sample was recorded from (K,) (see
             ``sim_core.vehicle.passes``; all 0 for one pass).
@@ -85,6 +89,8 @@ class CrossingResult:
     u_contact_lateral_m: NDArray[np.float64]
     deck_lateral_m: NDArray[np.float64]
     deck_vertical_m: NDArray[np.float64]
+    anemometer_t_s: NDArray[np.float64]
+    anemometer_mps: NDArray[np.float64]
     iterations: NDArray[np.int64]
     pass_index: NDArray[np.int64]
     modal_frequencies_hz: NDArray[np.float64]
@@ -109,6 +115,8 @@ class CrossingResult:
             "pass_index": self.pass_index,
             "deck_lateral_m": self.deck_lateral_m,
             "deck_vertical_m": self.deck_vertical_m,
+            "anemometer_t_s": self.anemometer_t_s,
+            "anemometer_mps": self.anemometer_mps,
         }
         if with_displacements:
             out["u_vehicle_m"] = self.u_vehicle_m
@@ -197,6 +205,8 @@ class VehicleSample:
         iterations: vehicle solves of the last step (0 at t = 0).
         heading: +1 driving toward map +x, -1 toward -x (a return pass).
         pass_index: the pass recorded (``sim_core.vehicle.passes``).
+        anemometer_mps: the roof anemometer's reading (3,) m/s, body FLU
+            (:mod:`sim_core.vehicle.anemometer`), at its instants; None at the others.
     """
 
     t_s: float
@@ -215,6 +225,7 @@ class VehicleSample:
     iterations: int
     heading: int = 1
     pass_index: int = 0
+    anemometer_mps: NDArray[np.float64] | None = None
 
     @property
     def yaw_rad(self) -> float:
@@ -287,6 +298,8 @@ class CrossingSimulation:
         deck_load, car_wind, traffic_wind = _wind_loads(
             scenario, model, self.duration_s, wind_field
         )
+        #: The wind at the test car (None in calm air), read by the anemometer.
+        self._car_field = getattr(car_wind, "field", None)
         self.bridge = BridgeSubsystem(model, solver_cfg)
         self.car_model = VehicleModel.from_config(car_cfg)
         self.speed_mps = float(car_cfg.speed_mps)
@@ -347,6 +360,18 @@ class CrossingSimulation:
             block_steps=solver_cfg.input_block_steps,
         )
         self.imu = ImuModel(scenario.imu, scenario.rng("imu"))
+        anemometer_cfg = getattr(scenario, "anemometer", None)
+        self.anemometer: AnemometerModel | None = None
+        self.anemometer_every = 0  # steps between anemometer readings
+        if anemometer_cfg is not None and anemometer_cfg.enabled:
+            per_imu = scenario.imu.rate_hz / anemometer_cfg.rate_hz
+            if per_imu < 1.0 - 1e-9 or abs(per_imu - round(per_imu)) > 1e-9 * per_imu:
+                raise VbiError(
+                    f"anemometer.rate_hz = {anemometer_cfg.rate_hz:g} Hz must divide "
+                    f"imu.rate_hz = {scenario.imu.rate_hz:g} Hz"
+                )
+            self.anemometer = AnemometerModel(anemometer_cfg, scenario.rng("anemometer"))
+            self.anemometer_every = round(per_imu) * self.imu_every
         # point_motion is linear in q: its (n_dof, 3) map of the IMU mount, built once.
         self._mount_map = self.car_model.point_motion(
             np.eye(self.car_model.n_dof), self.imu.mount_m
@@ -450,6 +475,23 @@ class CrossingSimulation:
         sway = float(q[self._sway]) if self._sway >= 0 else 0.0
         sway_rate = float(v[self._sway]) if self._sway >= 0 else 0.0
         h = car.heading
+        anemometer = None
+        if self.anemometer is not None and self.step_index % self.anemometer_every == 0:
+            wind = (
+                np.zeros(3)
+                if self._car_field is None
+                else np.asarray(self._car_field.velocity_map(np.array([t]), np.array([x])))[0]
+            )
+            relative = self.anemometer.relative_air_velocity(
+                wind,
+                h,
+                np.array([self.speed_mps, sway_rate, float(v[self._bounce])]),
+                roll,
+                pitch,
+                roll_rate,
+                pitch_rate,
+            )
+            anemometer = self.anemometer.measure(relative)
         return VehicleSample(
             t_s=t,
             x_m=x,
@@ -467,6 +509,7 @@ class CrossingSimulation:
             iterations=self.last_iterations,
             heading=h,
             pass_index=current.index,
+            anemometer_mps=anemometer,
         )
 
     def modal_truth(self) -> tuple[NDArray[np.float64], tuple[str, ...], NDArray[np.float64]]:
@@ -520,6 +563,7 @@ def run_crossing(
     acc = np.array([s.acceleration_mps2 for s in samples])
     contact = np.array(contacts)
     truth = np.array(deck)
+    windy = [s for s in samples if s.anemometer_mps is not None]
     return CrossingResult(
         t_s=t,
         x_m=x,
@@ -533,6 +577,10 @@ def run_crossing(
         u_contact_lateral_m=contact[:, 1],
         deck_lateral_m=truth[:, 0],
         deck_vertical_m=truth[:, 1],
+        anemometer_t_s=np.array([s.t_s for s in windy], dtype=np.float64),
+        anemometer_mps=np.array([s.anemometer_mps for s in windy], dtype=np.float64).reshape(
+            -1, 3
+        ),
         iterations=iterations,
         pass_index=np.array([s.pass_index for s in samples], dtype=np.int64),
         modal_frequencies_hz=modes,

@@ -210,6 +210,45 @@ class ImuConfig(ConfigBase):
     )
 
 
+@dataclass(frozen=True, kw_only=True)
+class AnemometerConfig(ConfigBase):
+    """Ultrasonic anemometer on a roof mast of the test car (:mod:`sim_core.vehicle.anemometer`).
+
+    Defaults follow a Gill WindMaster 3-axis ultrasonic anemometer (Gill Instruments,
+    WindMaster / WindMaster Pro product specification, 1561-PS-0001): output rates 1-32 Hz
+    (20 Hz here, so that its instants fall on every 10th 200 Hz IMU instant), wind speed
+    accuracy < 1.5 % rms at 12 m/s, direction accuracy 2 deg rms, resolution 0.01 m/s. The
+    mast puts the head 1.0 m above the roof of the 1.45 m tall car: 1.9 m above the mass
+    centre (``cg_height_m`` 0.55 m). The mast's alignment with the car's axis is known to
+    ``misalignment_sigma_deg`` (a constant yaw error drawn once per run).
+    """
+
+    enabled: bool = param(True, doc="carry the anemometer (publish /vehicle/anemometer)")
+    rate_hz: float = param(20.0, unit="Hz", doc="output rate (must divide the IMU rate)", gt=0.0)
+    mount_x_m: float = param(0.0, unit="m", doc="sensing head forward of the mass centre")
+    mount_y_m: float = param(0.0, unit="m", doc="sensing head left of the mass centre")
+    mount_z_m: float = param(1.9, unit="m", doc="sensing head above the mass centre")
+    accuracy_rms_fraction: float = param(
+        0.015, doc="rms error of the measured speed as a fraction of it (white)", ge=0.0, le=0.5
+    )
+    misalignment_sigma_deg: float = param(
+        1.0, unit="deg", doc="1-sigma of the mast's constant yaw misalignment", ge=0.0, le=30.0
+    )
+    resolution_mps: float = param(0.01, unit="m/s", doc="output resolution (0: none)", ge=0.0)
+
+    @property
+    def mount_m(self) -> tuple[float, float, float]:
+        """Sensing head (x, y, z) from the mass centre, FLU, m."""
+        return (self.mount_x_m, self.mount_y_m, self.mount_z_m)
+
+
+def anemometer_for_preset(name: str) -> AnemometerConfig:
+    """Anemometer of a preset (the same WindMaster-grade default for both)."""
+    if name in ("kph", "yang2004"):
+        return AnemometerConfig()
+    raise ConfigError(f"unknown preset {name!r} (known: kph, yang2004)")
+
+
 def test_car_for_preset(name: str) -> TestCarConfig:
     """Test car of a preset.
 

@@ -1,0 +1,90 @@
+"""Ultrasonic anemometer on the test car's roof mast: the air velocity relative to the head.
+
+A sonic anemometer measures the velocity of the air relative to its own sensing head, in its
+own axes. On the car (:class:`~sim_core.vehicle.config.AnemometerConfig`, a Gill WindMaster
+grade), with the wind velocity ``W`` in ``map`` at the car's station (mean + gust, the field
+of :mod:`sim_core.wind.field`), the car's heading ``h`` (+1 toward map +x), its mass-centre
+velocity ``v_c`` in level body axes (forward speed, sway rate, bounce rate), its body rates
+``omega = (phi', theta', 0)`` and the head at ``r_m`` from the mass centre (FLU):
+
+    r_level = (h W_x, h W_y, W_z) - v_c - omega x r_m        level body axes
+    r_body  = r_level - alpha x r_level,   alpha = (phi, theta, 0)   small-angle tilt
+    reading = Rz(delta) r_body + n                         delta: mast yaw misalignment
+
+so a car at rest in calm air reads zero, a car driving at ``v`` in calm air reads
+``(-v, 0, 0)``, and a cross wind from the right at ``V0`` reads ``(-v, V0, 0)`` (air moving
+toward the car's left). The body's sway and roll are in the reading (a mast 1.9 m above the
+mass centre moves ``-z_m phi'`` sideways), as on a real car.
+
+Noise: white, per axis ``sigma = a |r_body| / sqrt(3)`` so that the rms error of the vector is
+``a`` times its speed (``accuracy_rms_fraction``); a constant yaw misalignment ``delta`` of the
+mast drawn once (``misalignment_sigma_deg``); the output rounded to ``resolution_mps``.
+
+Approximations: the field is the deck-level field of the wind model at the car's station (no
+height profile between the deck's reference height and the mast head, no flow distortion by
+the car body, whose upwash a real installation calibrates out); the transducer path averaging
+(about 0.15 m) is neglected against the field's spacing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sim_core.vehicle.config import AnemometerConfig
+
+
+class AnemometerModel:
+    """Noise, resolution and mast misalignment of one anemometer, drawn from a seeded generator.
+
+    Args:
+        config: rate, mount and accuracy.
+        rng: seeded generator; the misalignment is drawn at construction, the white noise at
+            each :meth:`measure` call, in call order.
+    """
+
+    def __init__(self, config: AnemometerConfig, rng: np.random.Generator) -> None:
+        self.config = config
+        self._rng = rng
+        self.misalignment_rad = math.radians(float(rng.normal(0.0, config.misalignment_sigma_deg)))
+        c, s = math.cos(self.misalignment_rad), math.sin(self.misalignment_rad)
+        self._yaw = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    @property
+    def mount_m(self) -> tuple[float, float, float]:
+        """Sensing head (x, y, z) from the mass centre, FLU, m."""
+        return self.config.mount_m
+
+    def relative_air_velocity(
+        self,
+        wind_map_mps: NDArray[np.float64],
+        heading: int,
+        velocity_level_mps: NDArray[np.float64],
+        roll_rad: float,
+        pitch_rad: float,
+        roll_rate_rps: float,
+        pitch_rate_rps: float,
+    ) -> NDArray[np.float64]:
+        """Noise-free air velocity relative to the head in body FLU (3,), m/s (module
+        docstring; ``velocity_level_mps``: the mass centre's (forward, sway, bounce) rates)."""
+        h = 1.0 if heading >= 0 else -1.0
+        w = np.asarray(wind_map_mps, dtype=np.float64)
+        omega = np.array([roll_rate_rps, pitch_rate_rps, 0.0])
+        head_velocity = np.asarray(velocity_level_mps, dtype=np.float64) + np.cross(
+            omega, np.asarray(self.mount_m)
+        )
+        level = np.array([h * w[0], h * w[1], w[2]]) - head_velocity
+        alpha = np.array([roll_rad, pitch_rad, 0.0])
+        return np.asarray(level - np.cross(alpha, level), dtype=np.float64)
+
+    def measure(self, relative_body_mps: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The reading (3,), m/s, of the true relative air velocity ``relative_body_mps``."""
+        r = np.asarray(relative_body_mps, dtype=np.float64)
+        cfg = self.config
+        sigma = cfg.accuracy_rms_fraction * float(np.linalg.norm(r)) / math.sqrt(3.0)
+        reading = self._yaw @ r + sigma * self._rng.standard_normal(3)
+        if cfg.resolution_mps > 0.0:
+            reading = np.round(reading / cfg.resolution_mps) * cfg.resolution_mps
+        return np.asarray(reading, dtype=np.float64)
