@@ -8,15 +8,26 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Quaternion
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import (
+    Point,
+    Quaternion,
+    TransformStamped,
+    Vector3,
+    Vector3Stamped,
+)
 from nav_msgs.msg import Odometry
 from numpy.typing import ArrayLike, NDArray
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, NavSatFix, NavSatStatus, PointCloud2, PointField
+from std_msgs.msg import ColorRGBA
+from tf2_msgs.msg import TFMessage
 from vbi_interfaces.msg import ModalFrequencies, ModalMode, WindField
+from visualization_msgs.msg import Marker, MarkerArray
 
 from vbi_ros import names
 
@@ -269,3 +280,176 @@ def modal_frequencies_message(
         for i, (f, kind, z) in enumerate(zip(frequencies_hz, kinds, damping_ratios, strict=True))
     ]
     return msg
+
+
+# -- frames (/tf, /tf_static) ------------------------------------------------------------------
+
+
+def transform_stamped(
+    t_ns: int,
+    parent: str,
+    child: str,
+    translation_m: ArrayLike,
+    rotation: Quaternion | None = None,
+) -> TransformStamped:
+    """``child``'s pose in ``parent`` at ``t_ns``: translation (3,) m, rotation (identity)."""
+    msg = TransformStamped()
+    msg.header.stamp = ns_to_time(t_ns)
+    msg.header.frame_id = parent
+    msg.child_frame_id = child
+    x, y, z = (float(v) for v in np.asarray(translation_m, dtype=float))
+    msg.transform.translation = Vector3(x=x, y=y, z=z)
+    msg.transform.rotation = rotation if rotation is not None else Quaternion(w=1.0)
+    return msg
+
+
+def odometry_tf_message(odometry: Odometry) -> TFMessage:
+    """The ``/tf`` of one odometry instant: ``map`` -> ``odom`` -> ``base_link`` (REP 105).
+
+    A ground-truth simulator has no odometric drift, so ``map`` -> ``odom`` is the identity and
+    ``odom`` -> ``base_link`` is the pose of ``/vehicle/odom`` (the car's mass centre and
+    attitude); both go in one message, at the odometry's stamp, so that a tf2 buffer (or
+    Foxglove) holding ``/tf`` alone chains ``map`` to the car at every odometry stamp.
+    """
+    stamp = time_to_ns(odometry.header.stamp)
+    pose = odometry.pose.pose
+    p = pose.position
+    return TFMessage(
+        transforms=[
+            transform_stamped(stamp, names.MAP_FRAME, names.ODOM_FRAME, (0.0, 0.0, 0.0)),
+            transform_stamped(
+                stamp,
+                names.ODOM_FRAME,
+                odometry.child_frame_id,
+                (p.x, p.y, p.z),
+                pose.orientation,
+            ),
+        ]
+    )
+
+
+def tf_static_message(transforms: Sequence[Any], t_ns: int) -> TFMessage:
+    """One latched ``/tf_static`` message holding every fixed offset of ``transforms``
+    (:class:`vbi_ros.bag.frames.StaticTransform`: parent, child, x_m, y_m, z_m; no rotation),
+    as tf2's static broadcaster sends them: all in one message, which late joiners get."""
+    return TFMessage(
+        transforms=[
+            transform_stamped(t_ns, t.parent, t.child, (t.x_m, t.y_m, t.z_m)) for t in transforms
+        ]
+    )
+
+
+def vector3_stamped_message(
+    t_ns: int, vector: ArrayLike, *, frame_id: str = names.ANEMOMETER_FRAME
+) -> Vector3Stamped:
+    """A 3-vector (m/s for the anemometer: air velocity relative to the head) in ``frame_id``."""
+    msg = Vector3Stamped()
+    msg.header.stamp = ns_to_time(t_ns)
+    msg.header.frame_id = frame_id
+    msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in np.asarray(vector, dtype=float))
+    return msg
+
+
+# -- the bridge in 3D (/bridge/markers) -------------------------------------------------------
+
+#: Marker namespaces of /bridge/markers (one marker each, id 0).
+MARKER_NAMESPACES = ("deck", "pylon", "stays", "deck_deflected", "deflection_label", "traffic")
+
+
+@dataclass(frozen=True)
+class BridgeScene:
+    """The bridge's geometry for viewers, in ``map`` (m).
+
+    Attributes:
+        deck_xyz: deck-axis nodes (n_deck, 3), ordered along +x.
+        deck_width_m, deck_depth_m: the deck slab drawn around the axis (top at the axis).
+        pylon_segments: pylon beam ends (n_pylon, 2, 3) (none for a beam bridge).
+        stay_segments: stay chords (n_stays, 2, 3).
+        vehicle_size_m: traffic vehicles' box (length, width, height).
+    """
+
+    deck_xyz: NDArray[np.float64]
+    deck_width_m: float
+    deck_depth_m: float
+    pylon_segments: NDArray[np.float64]
+    stay_segments: NDArray[np.float64]
+    vehicle_size_m: tuple[float, float, float] = (8.0, 2.5, 3.0)
+
+
+def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
+    return ColorRGBA(r=r, g=g, b=b, a=a)
+
+
+def _points(xyz: NDArray[np.float64]) -> list[Point]:
+    return [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in np.reshape(xyz, (-1, 3))]
+
+
+def _marker(ns: str, kind: int, t_ns: int, color: ColorRGBA) -> Marker:
+    marker = Marker()
+    marker.header.stamp = ns_to_time(t_ns)
+    marker.header.frame_id = names.MAP_FRAME
+    marker.ns = ns
+    marker.id = 0
+    marker.type = kind
+    marker.action = Marker.ADD
+    marker.pose.orientation.w = 1.0
+    marker.color = color
+    marker.lifetime = Duration(sec=0, nanosec=0)
+    marker.frame_locked = False
+    return marker
+
+
+def bridge_structure_markers(scene: BridgeScene, t_ns: int = 0) -> list[Marker]:
+    """The undeformed deck (a slab), pylon (its beams as 3 m lines) and stays (0.4 m lines)."""
+    x = scene.deck_xyz[:, 0]
+    deck = _marker("deck", Marker.CUBE, t_ns, _color(0.55, 0.55, 0.58, 0.6))
+    deck.pose.position.x = float(0.5 * (x[0] + x[-1]))
+    deck.pose.position.y = float(np.mean(scene.deck_xyz[:, 1]))
+    deck.pose.position.z = float(np.mean(scene.deck_xyz[:, 2]) - 0.5 * scene.deck_depth_m)
+    deck.scale.x = float(x[-1] - x[0])
+    deck.scale.y = float(scene.deck_width_m)
+    deck.scale.z = float(scene.deck_depth_m)
+    markers = [deck]
+    for ns, segments, width, color in (
+        ("pylon", scene.pylon_segments, 3.0, _color(0.75, 0.72, 0.65)),
+        ("stays", scene.stay_segments, 0.4, _color(0.95, 0.6, 0.1)),
+    ):
+        if len(segments):
+            lines = _marker(ns, Marker.LINE_LIST, t_ns, color)
+            lines.scale.x = width
+            lines.points = _points(segments)
+            markers.append(lines)
+    return markers
+
+
+def deck_deflection_markers(
+    scene: BridgeScene, displacement_m: ArrayLike, scale: float, t_ns: int
+) -> list[Marker]:
+    """The deck axis displaced by ``scale`` times ``displacement_m`` (n_deck, 3) (map axes,
+    m, from the dead-load state): a line whose ``text`` states the scale, and a label."""
+    u = np.asarray(displacement_m, dtype=float).reshape(-1, 3)
+    shape = scene.deck_xyz + scale * u
+    text = f"deck deflection x{scale:g}"
+    line = _marker("deck_deflected", Marker.LINE_STRIP, t_ns, _color(0.1, 0.45, 1.0))
+    line.scale.x = 1.0
+    line.points = _points(shape)
+    line.text = text
+    label = _marker("deflection_label", Marker.TEXT_VIEW_FACING, t_ns, _color(1.0, 1.0, 1.0))
+    label.pose.position.x = float(scene.deck_xyz[-1, 0])
+    label.pose.position.z = float(scene.deck_xyz[-1, 2] + 10.0)
+    label.scale.z = 8.0
+    label.text = text
+    return [line, label]
+
+
+def traffic_marker(scene: BridgeScene, centres_m: ArrayLike, t_ns: int) -> Marker:
+    """The traffic vehicles as boxes of ``scene.vehicle_size_m`` at ``centres_m`` (m, 3)."""
+    boxes = _marker("traffic", Marker.CUBE_LIST, t_ns, _color(0.85, 0.2, 0.2))
+    boxes.scale.x, boxes.scale.y, boxes.scale.z = scene.vehicle_size_m
+    boxes.points = _points(np.asarray(centres_m, dtype=float))
+    return boxes
+
+
+def marker_array(markers: Sequence[Marker]) -> MarkerArray:
+    """A MarkerArray of ``markers`` (each replaces the one of its namespace and id)."""
+    return MarkerArray(markers=list(markers))

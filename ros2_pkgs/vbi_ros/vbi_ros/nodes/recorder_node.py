@@ -8,10 +8,11 @@ latched data such as ``/bridge/modes`` arrives), keep-last ``queue_depth``; the 
 recorded for a topic are those of its registration (a publisher that joins later is not
 added: metadata.yaml and the MCAP channel keep one list, as rosbag2's do). Each message is
 logged at its receive time under the graph's clock (``use_sim_time``: sim time). With the
-first message it writes ``/tf_static`` (``base_link`` -> ``imu_link``, ``gnss_link``; see
-:mod:`vbi_ros.bag.frames`). Chunks are bounded and flushed every ``flush_period_s`` (wall),
-so a killed recorder leaves a bag that ``vbi bag reindex`` recovers; SIGINT and SIGTERM
-close the bag with its summary and ``metadata.yaml``. The bag code is
+first message it writes ``/tf_static`` (``base_link`` -> ``imu_link``, ``gnss_link``,
+``anemometer_link``: the simulator's list, see :mod:`vbi_ros.bag.frames`). Chunks are bounded
+and flushed every ``flush_period_s`` (wall), so a killed recorder leaves a bag that ``vbi bag
+reindex`` recovers; SIGINT and SIGTERM close the bag with its summary and ``metadata.yaml``.
+The bag code is
 :class:`vbi_ros.bag.writer.BagWriter`; this node only adapts rclpy to it.
 
 A write that fails (the disk is full) ends the node with one line and status 1: the file is
@@ -47,7 +48,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from vbi_ros import names
 from vbi_ros.bag import qos as bag_qos
 from vbi_ros.bag.errors import BagError, BagWriteError
-from vbi_ros.bag.frames import TF_STATIC_TYPE, StaticTransform, tf_static_cdr
+from vbi_ros.bag.frames import TF_STATIC_TYPE, sensor_transforms, tf_static_cdr
 from vbi_ros.bag.writer import BagWriter
 from vbi_ros.nodes.runner import NodeFailure, queued, run_node, taken, use_sim_time
 from vbi_ros.parameters import ParameterError, declare_scenario
@@ -166,13 +167,7 @@ class RecorderNode(Node):
             self._declare(f"gnss_{axis}_m", 0.0, f"GNSS antenna {axis} in base_link [m]")
             for axis in "xyz"
         ]
-        imu = scenario.imu
-        self.transforms = [
-            StaticTransform(
-                names.BASE_FRAME, names.IMU_FRAME, imu.mount_x_m, imu.mount_y_m, imu.mount_z_m
-            ),
-            StaticTransform(names.BASE_FRAME, names.GNSS_FRAME, *gnss),
-        ]
+        self.transforms = sensor_transforms(scenario, gnss_m=gnss)
         self.writer = BagWriter(
             Path(output or default_output()),
             chunk_size_bytes=chunk,

@@ -8,12 +8,20 @@ of wall time, it stops with a message naming ``/wind/field`` and exit status 1.
 
 At every IMU instant it publishes ``/clock``, then ``/vehicle/imu/data_raw`` (Imu, REP 145:
 specific force with gravity, FLU ``imu_link``); every ``odometry_every``-th instant
-``/vehicle/odom`` (ground truth, ``map`` -> ``base_link``); at ``gnss_rate_hz``
+``/vehicle/odom`` (ground truth, ``map`` -> ``base_link``) and ``/tf`` (``map`` -> ``odom``,
+the identity of a ground-truth simulator, and ``odom`` -> ``base_link``, the odometry's pose;
+also at the last IMU instant, so that ``/tf`` spans every IMU stamp); at ``gnss_rate_hz``
 ``/vehicle/gnss/fix`` (WGS84 from :data:`sim_core.geodesy.KPH_DATUM`, with seeded white
-noise of ``gnss_sigma_m``); once, latched, ``/bridge/modes`` (the model's modes, ground
-truth); at 1 Hz of sim time ``/diagnostics``. Pacing: ``real_time_factor`` simulated
-seconds per wall second, 0 = as fast as possible (then the messages of a few IMU instants
-go out together, in their order). The node starts only when
+noise of ``gnss_sigma_m``); at the anemometer's instants ``/vehicle/anemometer``
+(Vector3Stamped, the air velocity relative to the head, FLU ``anemometer_link``); latched,
+``/bridge/modes`` (the model's modes, ground truth) and ``/tf_static`` (``base_link`` ->
+``imu_link``, ``gnss_link``, ``anemometer_link``: :func:`vbi_ros.bag.frames.sensor_transforms`);
+latched, at ``markers_rate_hz`` of sim time, ``/bridge/markers`` (MarkerArray in ``map``: the
+deck slab, pylon and stays of the model, the deck axis displaced ``deflection_scale`` times
+from the solver's state at that instant, the traffic as boxes; each message holds the whole
+scene, so a late viewer gets it all); at 1 Hz of sim time ``/diagnostics``. Pacing:
+``real_time_factor`` simulated seconds per wall second, 0 = as fast as possible (then the
+messages of a few IMU instants go out together, in their order). The node starts only when
 ``min_*_subscribers`` reliable subscriptions match its topics (best-effort ones, such as
 rclpy's time source on ``/clock``, do not count), and the streams are offered reliable
 (:data:`vbi_ros.qos.SENSOR_PUBLISHER`), so a recorder or estimator started with it misses
@@ -29,20 +37,26 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
+from numpy.typing import NDArray
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, NavSatFix
+from tf2_msgs.msg import TFMessage
 from vbi_interfaces.msg import ModalFrequencies, WindField
+from visualization_msgs.msg import MarkerArray
 
 from sim_core.errors import SimCoreError
+from sim_core.fe import StructuralModel
 from sim_core.geodesy import KPH_DATUM, map_to_geodetic
 from sim_core.vbi.simulate import CrossingSimulation, VehicleSample
 from sim_core.vbi.wind_stream import WindStream
 from vbi_ros import conversions, names, qos
+from vbi_ros.bag.frames import sensor_transforms
 from vbi_ros.nodes.runner import NodeFailure, queued, run_node
 from vbi_ros.parameters import declare_ranged, declare_scenario
 
@@ -56,6 +70,47 @@ _WIND_BURST = 1000
 ODOMETRY_EVERY = 4
 #: Default of ``gnss_rate_hz``: rate of /vehicle/gnss/fix, Hz.
 GNSS_RATE_HZ = 10.0
+#: Default of ``markers_rate_hz``: rate of /bridge/markers (sim time), Hz.
+MARKERS_RATE_HZ = 5.0
+#: Default of ``deflection_scale``: the drawn deck deflection over the real one.
+DEFLECTION_SCALE = 1000.0
+
+
+def structural_model(sim: CrossingSimulation) -> StructuralModel:
+    """The assembled model of ``sim`` (the node's simulations build one from the scenario)."""
+    if not isinstance(sim.model, StructuralModel):
+        raise NodeFailure(f"bridge model {type(sim.model).__name__} has no nodal geometry")
+    return sim.model
+
+
+def bridge_scene(sim: CrossingSimulation) -> conversions.BridgeScene:
+    """The geometry of ``sim``'s bridge for /bridge/markers: the model's deck axis, its pylon
+    beams (from the unassembled frame, whose node numbering the model keeps) and its stays."""
+    from sim_core.bridges import bridge_frame
+
+    bridge = sim.scenario.bridge
+    model = structural_model(sim)
+    coords = np.asarray(model.coords, dtype=float)
+    frame = bridge_frame(bridge)
+    pylon = [
+        (b.node_i, b.node_j)
+        for b in frame.beams
+        if "pylon" in (frame.groups[b.node_i], frame.groups[b.node_j])
+    ]
+    stays = np.asarray(model.cables.nodes, dtype=int).reshape(-1, 2)
+    traffic = sim.scenario.traffic
+    return conversions.BridgeScene(
+        deck_xyz=coords[model.deck_node_ids()],
+        deck_width_m=float(bridge.deck_width_m),
+        deck_depth_m=float(bridge.deck_depth_m),
+        pylon_segments=coords[np.asarray(pylon, dtype=int).reshape(-1, 2)],
+        stay_segments=coords[stays],
+        vehicle_size_m=(
+            float(traffic.wheelbase_m) + 2.0,
+            float(traffic.track_width_m) + 0.6,
+            2.0 * float(traffic.cg_height_m) + 0.6,
+        ),
+    )
 
 
 class SimulatorNode(Node):
@@ -64,7 +119,8 @@ class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("simulator")
         self.scenario = declare_scenario(
-            self, ("bridge", "wind", "test_car", "traffic", "imu", "road", "solver")
+            self,
+            ("bridge", "wind", "test_car", "traffic", "imu", "anemometer", "road", "solver"),
         )
         self.real_time_factor = declare_ranged(
             self,
@@ -108,6 +164,22 @@ class SimulatorNode(Node):
             "horizontal 1-sigma GNSS noise [m] (RTK grade; vertical is twice it)",
             0.0,
             100.0,
+        )
+        self.markers_rate_hz = declare_ranged(
+            self,
+            "markers_rate_hz",
+            MARKERS_RATE_HZ,
+            "rate of /bridge/markers' deflected deck and traffic, sim time [Hz]",
+            0.1,
+            100.0,
+        )
+        self.deflection_scale = declare_ranged(
+            self,
+            "deflection_scale",
+            DEFLECTION_SCALE,
+            "drawn deck deflection over the real one on /bridge/markers",
+            0.0,
+            1e6,
         )
         self.min_imu_subscribers = declare_ranged(
             self,
@@ -167,6 +239,7 @@ class SimulatorNode(Node):
         self.gnss_rng = self.scenario.rng("gnss")
         imu_rate = self.scenario.imu.rate_hz
         self.gnss_every = max(1, round(imu_rate / self.gnss_rate_hz))
+        self.markers_every = max(1, round(imu_rate / self.markers_rate_hz))
         sigma_a = self.sim.imu.accel_sigma_mps2
         sigma_g = self.sim.imu.gyro_sigma_rps
         self.accel_variance = float(sigma_a**2)
@@ -180,6 +253,12 @@ class SimulatorNode(Node):
         self.diagnostics_pub = self.create_publisher(
             DiagnosticArray, names.DIAGNOSTICS, qos.RELIABLE
         )
+        self.tf_pub = self.create_publisher(TFMessage, names.TF, qos.SENSOR_PUBLISHER)
+        self.tf_static_pub = self.create_publisher(TFMessage, names.TF_STATIC, qos.LATCHED)
+        self.anemometer_pub = self.create_publisher(
+            Vector3Stamped, names.VEHICLE_ANEMOMETER, qos.SENSOR_PUBLISHER
+        )
+        self.markers_pub = self.create_publisher(MarkerArray, names.BRIDGE_MARKERS, qos.LATCHED)
         if self.stream is not None:
             self.wind_sub = self.create_subscription(
                 WindField, names.WIND_FIELD, self._on_wind, qos.WIND_FIELD
@@ -189,6 +268,21 @@ class SimulatorNode(Node):
         self.modes_pub.publish(
             conversions.modal_frequencies_message(0, self.scenario.name, freqs, kinds, damping)
         )
+        self.tf_static_pub.publish(
+            conversions.tf_static_message(sensor_transforms(self.scenario), 0)
+        )
+        self.scene = bridge_scene(self.sim)
+        self._structure = conversions.bridge_structure_markers(self.scene)
+        self._model = structural_model(self.sim)
+        self._deck_ids = self._model.deck_node_ids()
+        self._traffic = [
+            lane.group for lane in self.sim.solver.lanes if lane.group not in self.sim.car_groups
+        ]
+        # The deck displacement of the marker instants, taken when their step ends (a burst
+        # publishes its samples a few steps later).
+        self._deflections: dict[int, NDArray[np.float64]] = {}
+        self._publish_markers(0, np.zeros_like(self.scene.deck_xyz))
+        self._last_sample: tuple[int, VehicleSample] | None = None
         self.samples_published = 0
         self._pending: list[VehicleSample] = []
         self.wind_wait_s = 0.0
@@ -290,6 +384,8 @@ class SimulatorNode(Node):
             if sample is not None:
                 self._pending.append(sample)
                 k = self.samples_published + len(self._pending) - 1
+                if k % self.markers_every == 0:
+                    self._deflections[k] = self._deck_displacement()
                 # A sample that carries /diagnostics goes out at once: they report the
                 # simulation's state at that sample.
                 if len(self._pending) >= burst or k % diagnostics_every == 0:
@@ -342,7 +438,9 @@ class SimulatorNode(Node):
             return False
         self._started = True
         self._wall_start = now
-        self._publish(self.sim.initialise())
+        sample = self.sim.initialise()
+        self._deflections[0] = self._deck_displacement()
+        self._publish(sample)
         self._pace_origin = (now, self.sim.t_s)
         return False
 
@@ -371,12 +469,24 @@ class SimulatorNode(Node):
 
     def _finish(self) -> None:
         self._publish_pending()
+        if self._last_sample is not None and self._last_sample[0] % self.odometry_every:
+            self.tf_pub.publish(
+                conversions.odometry_tf_message(self._odometry(*self._last_sample))
+            )
         # Reliable streams: wait (up to linger_s per stream) until every subscriber has
         # acknowledged every sample, so that ending the process loses nothing: a sample a busy
         # subscriber missed is sent again only after the writer's next heartbeat. The streams
         # are acknowledged concurrently, so one deadline serves them all; it ends the wait as
         # soon as the last stream is acknowledged.
-        streams = (self.clock_pub, self.imu_pub, self.odom_pub, self.gnss_pub)
+        streams = (
+            self.clock_pub,
+            self.imu_pub,
+            self.odom_pub,
+            self.gnss_pub,
+            self.tf_pub,
+            self.anemometer_pub,
+            self.markers_pub,
+        )
         stepped = time.monotonic()
         deadline = stepped + self.linger_s * len(streams)
         for publisher in streams:
@@ -407,17 +517,12 @@ class SimulatorNode(Node):
             )
         )
         if k % self.odometry_every == 0:
-            self.odom_pub.publish(
-                conversions.odometry_message(
-                    t_ns,
-                    sample.position_m,
-                    sample.velocity_body_mps,
-                    roll_rad=sample.roll_rad,
-                    pitch_rad=sample.pitch_rad,
-                    roll_rate_rps=sample.roll_rate_rps,
-                    pitch_rate_rps=sample.pitch_rate_rps,
-                    yaw_rad=sample.yaw_rad,
-                )
+            odometry = self._odometry(k, sample)
+            self.odom_pub.publish(odometry)
+            self.tf_pub.publish(conversions.odometry_tf_message(odometry))
+        if sample.anemometer_mps is not None:
+            self.anemometer_pub.publish(
+                conversions.vector3_stamped_message(t_ns, sample.anemometer_mps)
             )
         if k % self.gnss_every == 0:
             sigma = self.gnss_sigma_m
@@ -428,10 +533,58 @@ class SimulatorNode(Node):
                     t_ns, lla, horizontal_sigma_m=sigma, vertical_sigma_m=2.0 * sigma
                 )
             )
+        deflection = self._deflections.pop(k, None)
+        if deflection is not None:
+            self._publish_markers(t_ns, deflection)
+        self._last_sample = (k, sample)
         self.samples_published += 1
         rate = self.scenario.imu.rate_hz
         if k % max(1, round(rate)) == 0:
             self._publish_diagnostics(final=False)
+
+    def _odometry(self, k: int, sample: VehicleSample) -> Odometry:
+        return conversions.odometry_message(
+            conversions.seconds_to_ns(sample.t_s),
+            sample.position_m,
+            sample.velocity_body_mps,
+            roll_rad=sample.roll_rad,
+            pitch_rad=sample.pitch_rad,
+            roll_rate_rps=sample.roll_rate_rps,
+            pitch_rate_rps=sample.pitch_rate_rps,
+            yaw_rad=sample.yaw_rad,
+        )
+
+    def _deck_displacement(self) -> NDArray[np.float64]:
+        """Translations (n_deck, 3) m of the deck-axis nodes in the solver's current state."""
+        nodal = self._model.full_displacement(self.sim.bridge.full_displacement())
+        return np.array(nodal[self._deck_ids, :3])
+
+    def _publish_markers(self, t_ns: int, deflection: NDArray[np.float64]) -> None:
+        t_s = t_ns / conversions.NS_PER_S
+        centres = [
+            np.column_stack(
+                [
+                    x,
+                    np.full(x.size, group.lane_offset_m),
+                    np.full(x.size, 0.5 * self.scene.vehicle_size_m[2]),
+                ]
+            )
+            for group in self._traffic
+            for x in [group.positions_m(t_s)]
+        ]
+        boxes = np.concatenate(centres) if centres else np.zeros((0, 3))
+        on_deck = (boxes[:, 0] >= 0.0) & (boxes[:, 0] <= self.sim.deck_length_m)
+        stamp = conversions.ns_to_time(t_ns)
+        for marker in self._structure:
+            marker.header.stamp = stamp
+        markers = [
+            *self._structure,
+            *conversions.deck_deflection_markers(
+                self.scene, deflection, self.deflection_scale, t_ns
+            ),
+            conversions.traffic_marker(self.scene, boxes[on_deck], t_ns),
+        ]
+        self.markers_pub.publish(conversions.marker_array(markers))
 
     def _publish_diagnostics(self, *, final: bool) -> None:
         wall = max(time.monotonic() - self._wall_start, 1e-9)
