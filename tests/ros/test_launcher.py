@@ -3,12 +3,22 @@
 from __future__ import annotations
 
 import io
+import textwrap
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
 from vbi_ros import launcher
-from vbi_ros.launcher import GraphLauncher, LaunchError, NodeSpec, load_description
+from vbi_ros.cli.main import main
+from vbi_ros.launcher import (
+    GraphLauncher,
+    LaunchError,
+    NodeSpec,
+    declared_arguments,
+    load_description,
+    read_description,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -89,7 +99,8 @@ def test_yaml_description_in_the_launch_ros_format(tmp_path: Path) -> None:
     )
     specs = load_description(path)
     assert specs[0].namespace == "/car"
-    assert specs[0].parameters == (str(tmp_path / "p.yaml"), {"rate_hz": 200.0})
+    # In the file's order, as launch_ros passes them (a later one wins).
+    assert specs[0].parameters == ({"rate_hz": 200.0}, str(tmp_path / "p.yaml"))
     assert specs[0].remappings == (("/x", "/y"),)
     assert specs[1].shutdown_on_exit
 
@@ -165,3 +176,243 @@ def test_the_shipped_profile_only_shortens_the_writers_heartbeat() -> None:
     # The local profile sets nothing else: discovery and the ROS QoS stay the code's.
     local = ET.parse(launcher.FASTDDS_PROFILE).getroot().find("f:profiles", ns)
     assert local is not None and [e.tag.split("}")[1] for e in local] == ["data_writer"]
+
+
+def describe(tmp_path: Path, text: str, **arguments: str) -> list[NodeSpec]:
+    path = tmp_path / "graph.launch.yaml"
+    path.write_text(textwrap.dedent(text))
+    return load_description(path, arguments)
+
+
+ARGUMENTS = """
+    launch:
+      - arg: {name: rate, default: "200.0", description: IMU rate}
+      - arg: {name: who, description: no default}
+      - arg:
+          name: mode
+          default: lateral
+          choice: [{value: lateral}, {value: vertical}]
+      - let: {name: label, value: "$(var who)_$(var mode)"}
+      - node:
+          pkg: vbi_ros
+          exec: worker
+          name: $(var label)
+          param:
+            - {name: rate_hz, value: $(var rate)}
+            - {name: text, value: $(var rate), type: str}
+            - {name: channel, value: $(var mode)}
+            - {name: fallback, value: "$(var nosuch 7)"}
+"""
+
+
+def test_arguments_their_defaults_let_and_var_substitution(tmp_path: Path) -> None:
+    (node,) = describe(tmp_path, ARGUMENTS, who="car")
+    assert node.name == "car_lateral"
+    # Substituted strings are read as YAML, as launch_ros does, unless `type` says otherwise.
+    assert node.parameters == (
+        {"rate_hz": 200.0, "text": "200.0", "channel": "lateral", "fallback": 7},
+    )
+    (node,) = describe(tmp_path, ARGUMENTS, who="car", rate="50", mode="vertical", extra="1")
+    assert node.name == "car_vertical" and node.parameters[0]["rate_hz"] == 50
+    described = read_description(tmp_path / "graph.launch.yaml", {"who": "a", "extra": "1"})
+    assert described.unused == ("extra",)
+    assert [a.name for a in described.arguments] == ["rate", "who", "mode"]
+    listed = declared_arguments(tmp_path / "graph.launch.yaml")
+    assert [(a.name, a.default, a.description) for a in listed][:2] == [
+        ("rate", "200.0", "IMU rate"),
+        ("who", None, "no default"),
+    ]
+    assert listed[2].choices == ("lateral", "vertical")
+    with pytest.raises(LaunchError, match="launch argument 'who' is required: set it with who:="):
+        describe(tmp_path, ARGUMENTS)
+    with pytest.raises(LaunchError, match="'mode' is 'sideways', not one of"):
+        describe(tmp_path, ARGUMENTS, who="a", mode="sideways")
+
+
+def test_groups_scope_configurations_and_push_namespaces(tmp_path: Path) -> None:
+    nodes = describe(
+        tmp_path,
+        """
+        launch:
+          - let: {name: tag, value: outer}
+          - group:
+              children:
+                - push_ros_namespace: {namespace: car}
+                - let: {name: tag, value: inner}
+                - node:
+                    {pkg: vbi_ros, exec: worker, name: a, param: [{name: t, value: $(var tag)}]}
+                - group:
+                    - push-ros-namespace: {namespace: front}
+                    - node: {pkg: vbi_ros, exec: worker, name: b, namespace: imu}
+                    - node: {pkg: vbi_ros, exec: worker, name: c, namespace: /abs}
+          - node: {pkg: vbi_ros, exec: worker, name: d, param: [{name: t, value: $(var tag)}]}
+          - group:
+              scoped: false
+              children: [{let: {name: tag, value: leaked}}]
+          - group:
+              forwarding: false
+              keep: [{name: kept, value: $(var tag)}]
+              children:
+                - node:
+                    pkg: vbi_ros
+                    exec: worker
+                    name: e
+                    param: [{name: t, value: "$(var kept)-$(var tag none)"}]
+        """,
+    )
+    assert [(n.label, n.namespace) for n in nodes] == [
+        ("car/a", "/car"),
+        ("car/front/imu/b", "/car/front/imu"),
+        ("abs/c", "/abs"),
+        ("d", ""),
+        ("e", ""),
+    ]
+    assert nodes[0].parameters == ({"t": "inner"},)
+    assert nodes[3].parameters == ({"t": "outer"},)  # the scoped group's let stayed inside
+    assert nodes[4].parameters == ({"t": "leaked-none"},)  # forwarding: false keeps only 'keep'
+
+
+def test_nested_params_form_dotted_names_and_files_keep_their_place(tmp_path: Path) -> None:
+    (node,) = describe(
+        tmp_path,
+        """
+        launch:
+          - node:
+              pkg: vbi_ros
+              exec: worker
+              name: a
+              param:
+                - {name: top, value: 1}
+                - name: group1
+                  param:
+                    - name: group2
+                      param: [{name: deep, value: 2}]
+                    - {name: list, value: [2, 5, 8]}
+                    - {name: strings, value: ["2", "5"], type: list_of_str}
+                    - {name: flag, value: "1", type: bool}
+                - from: $(dirname)/p.yaml
+                - {name: after, value: x}
+        """,
+    )
+    assert node.parameters == (
+        {
+            "top": 1,
+            "group1.group2.deep": 2,
+            "group1.list": [2, 5, 8],
+            "group1.strings": ["2", "5"],
+            "group1.flag": True,
+        },
+        str(tmp_path / "p.yaml"),
+        {"after": "x"},
+    )
+
+
+def test_output_respawn_env_ros_args_and_conditions(tmp_path: Path) -> None:
+    nodes = describe(
+        tmp_path,
+        """
+        launch:
+          - arg: {name: restart, default: "true"}
+          - node:
+              pkg: vbi_ros
+              exec: worker
+              name: a
+              output: log
+              respawn: $(var restart)
+              respawn_delay: 0.5
+              respawn_max_retries: 3
+              env: [{name: A, value: "1"}]
+              ros_args: --log-level debug
+          - node: {pkg: vbi_ros, exec: worker, name: b, if: $(var restart)}
+          - node: {pkg: vbi_ros, exec: worker, name: c, unless: "true"}
+        """,
+    )
+    assert [n.name for n in nodes] == ["a", "b"]
+    node = nodes[0]
+    assert (node.output, node.respawn, node.respawn_delay_s, node.respawn_max_retries) == (
+        "log",
+        True,
+        0.5,
+        3,
+    )
+    assert node.env == (("A", "1"),)
+    assert launcher.node_command(node, [])[-2:] == ["--log-level", "debug"]
+    assert not nodes[1].respawn and nodes[1].output == "screen"
+
+
+@pytest.mark.parametrize(
+    ("entity", "fragment"),
+    [
+        ("include: {file: x.launch.yaml}", "'include' is not supported by vbi launch"),
+        ("node: {pkg: vbi_ros, exec: worker, name: a, args: -x}", "key 'args' is not supported"),
+        ("node: {pkg: vbi_ros, exec: worker, name: a, output: own_log}", "output: 'own_log'"),
+        ("node: {pkg: vbi_ros, exec: worker, name: $(eval 1)}", "$(eval 1) is not supported"),
+        ("node: {pkg: vbi_ros, exec: worker, name: $(var x)}", "configuration 'x' is not set"),
+        ("node: {pkg: vbi_ros, exec: worker, name: a, respawn: maybe}", "respawn: 'maybe'"),
+        ("node: {pkg: vbi_ros, exec: worker, name: a, if: yes please}", "if: 'yes please'"),
+        ("teleport: {to: mars}", "unknown entity 'teleport'"),
+        (
+            "node: {pkg: vbi_ros, exec: worker, name: a, param: [{name: p, value: 1, param: []}]}",
+            "'param' children exclude 'value'",
+        ),
+    ],
+)
+def test_what_the_launcher_cannot_do_is_refused_naming_the_key(
+    tmp_path: Path, entity: str, fragment: str
+) -> None:
+    with pytest.raises(LaunchError) as info:
+        describe(tmp_path, f"launch:\n  - {entity}\n")
+    assert fragment in str(info.value) and "\n" not in str(info.value)
+
+
+def test_vbi_launch_takes_launch_arguments_and_shows_them(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "graph.launch.yaml"
+    path.write_text(textwrap.dedent(ARGUMENTS))
+    assert main(["launch", str(path), "--show-args"]) == 0
+    out = capsys.readouterr().out
+    assert "'rate':\n        IMU rate\n        (default: '200.0')" in out
+    assert "'who':" in out and "(default: (required))" in out
+    # Refused in one line before any node starts.
+    assert main(["launch", str(path), "rate:=1"]) == 2
+    err = capsys.readouterr().err
+    assert (
+        err.strip()
+        == f"vbi launch: {path}: launch argument 'who' is required: set it with who:=VALUE"
+    )
+    assert main(["launch", str(path), "who"]) == 2
+    assert "launch argument 'who': expected NAME:=VALUE" in capsys.readouterr().err
+    # PACKAGE FILE finds the launch file in the package's share folder.
+    assert main(["launch", "vbi_ros", "kph_graph.launch.yaml", "--show-args"]) == 0
+    assert "'window_s':" in capsys.readouterr().out
+
+
+def test_respawn_starts_a_dying_node_again_until_its_retries_are_spent() -> None:
+    started = time.monotonic()
+    result, text = run(
+        [spec("idle"), spec("die", respawn=True, respawn_delay_s=0.3, respawn_max_retries=2)]
+    )
+    assert text.count("[die] started die") == 3, text
+    assert "[launch] die exited with status 3; respawn 1 of 2 in 0.3 s" in text
+    assert result.exit_code == 3
+    assert result.reason == "node 'die' exited with status 3 after 2 respawn(s)"
+    assert time.monotonic() - started >= 2 * 0.3 + 3 * 0.3
+
+
+def test_log_output_goes_to_the_launch_log_and_stderr_also_to_the_screen(tmp_path: Path) -> None:
+    out = io.StringIO()
+    result = GraphLauncher(
+        [spec("die", output="log")],
+        output=out,
+        grace_s=2.0,
+        env={"PYTHONPATH": str(REPO)},
+        log_folder=tmp_path / "log",
+    ).run()
+    assert result.exit_code == 3
+    log = (tmp_path / "log" / "launch.log").read_text()
+    screen = out.getvalue()
+    assert "[die] started die" in log and "[die] started die" not in screen
+    assert "[die] failing on purpose" in log and "[die] failing on purpose" in screen
+    assert f"goes to {tmp_path / 'log' / 'launch.log'}" in screen
+    assert launcher.launch_log_folder({"ROS_LOG_DIR": str(tmp_path)}).parent == tmp_path

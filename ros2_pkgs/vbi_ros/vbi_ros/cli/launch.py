@@ -77,6 +77,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--launch", metavar="FILE", help="launch description (launch_ros YAML) to run instead"
     )
     parser.add_argument(
+        "launch_file",
+        nargs="?",
+        metavar="FILE",
+        help="as --launch FILE; or PACKAGE FILE, a launch file of an installed package "
+        "(vbi_ros kph_graph.launch.yaml), as ros2 launch takes them",
+    )
+    parser.add_argument(
+        "launch_arguments",
+        nargs="*",
+        metavar="NAME:=VALUE",
+        help="launch arguments of the launch file (its `arg` entries)",
+    )
+    parser.add_argument(
+        "--show-args",
+        action="store_true",
+        help="list the launch file's arguments (name, default, description) and exit",
+    )
+    parser.add_argument(
         "--grace",
         type=float,
         default=5.0,
@@ -112,6 +130,41 @@ def _scenario_source(args: argparse.Namespace) -> str:
     if getattr(args, "scenario", None):
         return str(Path(args.scenario).resolve())
     return str(getattr(args, "preset", None) or "kph")
+
+
+def resolve_launch_file(args: argparse.Namespace) -> dict[str, str]:
+    """Set ``args.launch`` from the positional ``FILE`` or ``PACKAGE FILE``; return the
+    launch arguments (``NAME:=VALUE``).
+
+    Raises:
+        CliError: two launch files, a launch argument without a launch file, or a
+            malformed ``NAME:=VALUE``.
+    """
+    from vbi_ros.launcher import LaunchError, find_launch_file, parse_launch_arguments
+
+    items = list(getattr(args, "launch_arguments", None) or [])
+    first = getattr(args, "launch_file", None)
+    if first is not None and ":=" in first:
+        items.insert(0, first)
+        first = None
+    if first is not None:
+        if args.launch:
+            raise CliError(f"give the launch file once: --launch {args.launch} or {first}")
+        if not Path(first).is_file() and items and ":=" not in items[0]:
+            try:
+                args.launch = str(find_launch_file(first, items.pop(0)))
+            except LaunchError as exc:
+                raise CliError(str(exc)) from None
+        else:
+            args.launch = first
+    if items and not args.launch:
+        raise CliError(
+            f"launch arguments {items} need a launch file (vbi launch FILE NAME:=VALUE)"
+        )
+    try:
+        return parse_launch_arguments(items)
+    except LaunchError as exc:
+        raise CliError(str(exc)) from None
 
 
 def _check_arguments(args: argparse.Namespace) -> None:
@@ -150,7 +203,7 @@ def build_graph(
     if args.seed is not None:
         common["seed"] = int(args.seed)
     if args.launch:
-        specs = load_description(args.launch)
+        specs = load_description(args.launch, getattr(args, "launch_values", None))
         executables = [s.executable for s in specs]
     else:
         names = _node_list(args)
@@ -307,11 +360,42 @@ def _check_bag(args: argparse.Namespace) -> tuple[bool | None, str | None, str]:
     )
 
 
+def _show_arguments(arguments: list[Any]) -> CommandResult:
+    """The launch file's arguments, as ``ros2 launch --show-args`` lists them."""
+    lines = ["Arguments (pass arguments as '<name>:=<value>'):"]
+    if not arguments:
+        lines.append("\n  No arguments.")
+    for argument in arguments:
+        lines.append(f"\n    '{argument.name}':")
+        lines.append(f"        {argument.description or 'no description given'}")
+        if argument.choices:
+            lines.append(f"        Valid choices are: {list(argument.choices)}")
+        default = "(required)" if argument.default is None else f"'{argument.default}'"
+        lines.append(f"        (default: {default})")
+    data = {"arguments": [dataclasses.asdict(a) for a in arguments]}
+    return CommandResult(data=data, text="\n".join(lines))
+
+
 def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandResult:
     """Run the graph until the simulator ends, a node dies, or Ctrl-C."""
-    from vbi_ros.launcher import GraphLauncher, scratch_folder
+    from vbi_ros.launcher import (
+        GraphLauncher,
+        declared_arguments,
+        read_description,
+        scratch_folder,
+    )
 
+    args.launch_values = resolve_launch_file(args)
     _check_arguments(args)
+    if getattr(args, "show_args", False):
+        if not args.launch:
+            raise CliError("--show-args needs a launch file")
+        return _show_arguments(declared_arguments(args.launch))
+    if args.launch:
+        for name in read_description(args.launch, args.launch_values).unused:
+            sys.stderr.write(
+                f"vbi launch: launch argument '{name}' is not declared in {args.launch}\n"
+            )
     with scratch_folder() as (folder, register):
         result_file = folder / "estimate.json"
         specs, values = build_graph(args, result_file)
