@@ -213,7 +213,9 @@ def test_arguments_their_defaults_let_and_var_substitution(tmp_path: Path) -> No
         {"rate_hz": 200.0, "text": "200.0", "channel": "lateral", "fallback": 7},
     )
     (node,) = describe(tmp_path, ARGUMENTS, who="car", rate="50", mode="vertical", extra="1")
-    assert node.name == "car_vertical" and node.parameters[0]["rate_hz"] == 50
+    assert node.name == "car_vertical" and node.parameters == (
+        {"rate_hz": 50, "text": "50", "channel": "vertical", "fallback": 7},
+    )
     described = read_description(tmp_path / "graph.launch.yaml", {"who": "a", "extra": "1"})
     assert described.unused == ("extra",)
     assert [a.name for a in described.arguments] == ["rate", "who", "mode"]
