@@ -7,6 +7,7 @@ import itertools
 import json
 import signal
 import subprocess
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from vbi_ros.bag.identify import identify
 from vbi_ros.cli.identify import estimator_config
 
 from sim_core import scenario as scenario_module
-from tests.conftest import REPO
+from tests.conftest import REPO, start_process, stop_process
 from tests.ros.conftest import Watched
 from tests.ros.test_recorder import counts_in
 from tests.test_bag_roundtrip import ESTIMATOR, write_drive_bag
@@ -246,3 +247,49 @@ def test_start_paused_waits_for_the_paused_parameter(
         "published": {names.ODOMETRY: 450},
         "skipped": {},
     }
+
+
+PAUSE_SERVICE = """
+import sys
+import rclpy
+from std_srvs.srv import SetBool
+
+rclpy.init()
+node = rclpy.create_node("pauser")
+client = node.create_client(SetBool, "/player/pause")
+assert client.wait_for_service(timeout_sec=30.0)
+future = client.call_async(SetBool.Request(data=sys.argv[1] == "true"))
+rclpy.spin_until_future_complete(node, future, timeout_sec=30.0)
+print("answer", future.result().success, future.result().message, flush=True)
+"""
+
+
+def test_the_pause_service_and_the_keyboard_pause_resume_and_quit(
+    ros_env: dict[str, str], spawn: Spawn, drive_bag: Path
+) -> None:
+    """``~/pause`` (SetBool) releases a player started paused; with ``--interactive``, lines
+    on a non-terminal stdin pause it again (``p``) and quit it (``q``) before the bag's end."""
+    player = start_process(
+        [
+            *("-m", "vbi_ros.cli.main", "play", str(drive_bag), "--topics", names.ODOMETRY),
+            *("--start-paused", "--interactive", "--json"),
+        ],
+        ros_env,
+        cwd=REPO,
+        stdin=subprocess.PIPE,
+    )
+    try:
+        pauser = spawn(["-c", PAUSE_SERVICE, "false"])
+        pauser.wait_for(lambda line: line.startswith("answer"), "the service's answer")
+        assert pauser.lines[-1] == "answer True playing (was paused)"
+        assert player.stdin is not None
+        time.sleep(0.5)  # about 50 odometry messages of the 450 at rate 1
+        player.stdin.write("p\nq\n")
+        player.stdin.flush()
+        out, err = player.communicate(timeout=60)
+    finally:
+        stop_process(player)
+    assert player.returncode == 0, err
+    assert "keys: space or p pauses and resumes, q quits\npaused\n" in err, err
+    result = json.loads(out)
+    assert result["interrupted"] and 0 < result["published"][names.ODOMETRY] < 450, result

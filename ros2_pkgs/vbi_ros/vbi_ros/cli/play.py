@@ -3,14 +3,22 @@
 Runs the player node (:mod:`vbi_ros.nodes.player_node`) in this process until the bag (or,
 with ``--loop``, Ctrl-C) ends. The bag's own ``/clock`` is dropped: the player publishes the
 playback time at ``--clock`` Hz. With ``--start-paused``, playback waits until the node's
-``paused`` parameter is set to false. JSON (``--json``): ``{"bag", "rate", "passes",
+``paused`` parameter is set to false (or its ``~/pause`` service is called with ``data:
+false``). With ``--interactive``, the keyboard drives it: space or ``p`` pauses and resumes,
+``q`` quits (stdin is read in its own thread, one key at a time from a terminal, else line
+by line). JSON (``--json``): ``{"bag", "rate", "passes",
 "interrupted", "published": {topic: n}, "skipped": {topic: why}}``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import os
+import signal
+import sys
+import threading
 from typing import TYPE_CHECKING, Any
 
 from vbi_ros import names
@@ -18,7 +26,11 @@ from vbi_ros.cli.common import CliError, CommandResult, Progress
 from vbi_ros.cli.info import warn
 
 if TYPE_CHECKING:
+    from collections.abc import Iterator
+    from typing import TextIO
+
     from vbi_ros.bag.reader import BagReader
+    from vbi_ros.nodes.player_node import PlayerNode
 
 HELP = "replay a bag with /clock (recorded QoS and timing)"
 #: The command reads no scenario: without --preset, --scenario or --seed none is loaded.
@@ -54,12 +66,63 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "best-effort subscribers)",
     )
     parser.add_argument(
+        "--interactive",
+        action="store_true",
+        help="keys on stdin: space or p pauses and resumes, q quits",
+    )
+    parser.add_argument(
         "--wait-for",
         nargs="+",
         default=[],
         metavar="TOPIC",
         help="start once each of these topics has a subscriber",
     )
+
+
+def _keys(stream: TextIO) -> Iterator[str]:
+    """The keys typed on ``stream``: one at a time from a terminal (which is put in cbreak
+    mode by :func:`_keyboard`), else one per line (an empty line is a space)."""
+    if stream.isatty():
+        while key := os.read(stream.fileno(), 1).decode("utf-8", errors="replace"):
+            yield key
+        return
+    for line in stream:
+        yield line.strip().lower()[:1] or " "
+
+
+@contextlib.contextmanager
+def _keyboard(nodes: list[PlayerNode], stream: TextIO) -> Iterator[None]:
+    """Read keys in a daemon thread while the player runs: space or ``p`` toggles
+    ``paused``, ``q`` stops the player as Ctrl-C does. The terminal's mode is restored at
+    the end."""
+
+    def toggle_or_quit() -> None:
+        for key in _keys(stream):
+            if key == "q":
+                os.kill(os.getpid(), signal.SIGINT)  # the node runner's stop, as Ctrl-C
+                return
+            if key in (" ", "p") and nodes:
+                nodes[0].set_paused(not nodes[0].paused)
+                sys.stderr.write("paused\n" if nodes[0].paused else "playing\n")
+                sys.stderr.flush()
+
+    saved: list[Any] | None = None
+    if stream.isatty():
+        import termios
+        import tty
+
+        saved = termios.tcgetattr(stream.fileno())
+        tty.setcbreak(stream.fileno())
+    sys.stderr.write("keys: space or p pauses and resumes, q quits\n")
+    sys.stderr.flush()
+    threading.Thread(target=toggle_or_quit, name="keyboard", daemon=True).start()
+    try:
+        yield
+    finally:
+        if saved is not None:
+            import termios
+
+            termios.tcsetattr(stream.fileno(), termios.TCSADRAIN, saved)
 
 
 def _check_playable(reader: BagReader, config: Any) -> None:
@@ -135,7 +198,9 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         return nodes[-1]
 
     progress.note(f"playing {args.bag} at rate {config.rate:g}")
-    status = run_node(factory, ["vbi-play"], name="vbi play")
+    keyboard = _keyboard(nodes, sys.stdin) if args.interactive else contextlib.nullcontext()
+    with keyboard:
+        status = run_node(factory, ["vbi-play"], name="vbi play")
     if not nodes:
         raise CliError(f"{args.bag}: the player could not start")
     result = nodes[0].result

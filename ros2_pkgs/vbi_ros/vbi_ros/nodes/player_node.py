@@ -8,8 +8,9 @@ the bag's time. Each topic's publisher takes the recorded offered QoS (reliable 
 local only if every recorded publisher was; keep-last of the recorded depth, or
 ``queue_depth`` where the depth was not discovered; ``reliability`` can force reliable,
 which best-effort subscribers accept too, for a bag of a best-effort sensor played into
-the estimator, which asks for reliable). ``paused`` (a parameter: ``ros2 param
-set /player paused false``) holds the playback clock; ``loop`` starts over, so the clock
+the estimator, which asks for reliable). ``paused`` (a parameter, ``vbi param set /player
+paused true``, or the ``std_srvs/srv/SetBool`` service ``~/pause``: ``data: true`` pauses,
+``false`` resumes) holds the playback clock; ``loop`` starts over, so the clock
 jumps back and the estimator resets. Topics whose type is not installed here (e.g.
 ``/tf_static``: no tf2_msgs wheel) are skipped with a warning. The bag reading is
 :class:`vbi_ros.bag.reader.BagReader`; this node adapts it to rclpy.
@@ -31,6 +32,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import SetBool
 
 from sim_core.errors import ConfigError
 from vbi_ros import conversions, names, qos
@@ -154,6 +156,7 @@ class PlayerNode(Node):
             else None
         )
         self.add_on_set_parameters_callback(self._on_parameters)
+        self.create_service(SetBool, "~/pause", self._on_pause)
         self._thread = threading.Thread(target=self._run, name="player", daemon=True)
         self._thread.start()
 
@@ -221,6 +224,25 @@ class PlayerNode(Node):
             elif param.name != "use_sim_time":
                 return SetParametersResult(successful=False, reason=f"{param.name} is read-only")
         return SetParametersResult(successful=True)
+
+    @property
+    def paused(self) -> bool:
+        """Whether the playback clock is held."""
+        return self._paused
+
+    def set_paused(self, paused: bool) -> None:
+        """Hold or release the playback clock through the ``paused`` parameter (so that
+        parameter clients read the state that the service or the keyboard set)."""
+        self.set_parameters([Parameter("paused", Parameter.Type.BOOL, paused)])
+
+    def _on_pause(self, request: Any, response: Any) -> Any:
+        """``~/pause`` (SetBool): ``data`` true pauses, false resumes."""
+        was = self._paused
+        self.set_paused(bool(request.data))
+        response.success = True
+        state = "paused" if request.data else "playing"
+        response.message = f"{state} (was {'paused' if was else 'playing'})"
+        return response
 
     def _set_paused(self, paused: bool) -> None:
         with self._lock:
