@@ -29,6 +29,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "info": ("vbi_ros.cli.info", "topics, types, counts and duration of a bag"),
     "bag": ("vbi_ros.cli.bag", "bag maintenance: reindex a bag whose writer was killed"),
     "plot": ("vbi_ros.cli.plot", "draw figures to PNG (modes, wind, simulate)"),
+    "topic": ("vbi_ros.cli.topic", "list, echo and measure the rate of the live graph's topics"),
+    "param": ("vbi_ros.cli.param", "get, set and list a live node's parameters"),
     "campaign": ("vbi_ros.cli.campaign", "Monte Carlo campaign of offline runs on Dask"),
 }
 
@@ -123,6 +125,8 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, ModuleType | None
 
 
 def _emit(result: CommandResult, as_json: bool) -> int:
+    if not result.data and not result.text:  # a command that streamed its output (vbi topic)
+        return result.exit_code
     if as_json:
         sys.stdout.write(json.dumps(result.data, sort_keys=False, allow_nan=False) + "\n")
     elif result.text:
