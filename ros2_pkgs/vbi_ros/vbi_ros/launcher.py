@@ -69,6 +69,7 @@ EXECUTABLES: dict[str, str] = {
     "estimator_node": "vbi_ros.nodes.estimator_node",
     "recorder_node": "vbi_ros.nodes.recorder_node",
     "player_node": "vbi_ros.nodes.player_node",
+    "foxglove_node": "vbi_ros.nodes.foxglove_node",
 }
 
 

@@ -7,8 +7,10 @@ IMU's vertical channel (``channel:=vertical``). Every node gets the scenario (``
 or ``--scenario``) and ``--seed``; ``--params FILE`` (a ROS parameter file, ``node:
 ros__parameters:``) comes after them, so it can override any parameter. ``--launch FILE``
 replaces the default graph by a ``launch_ros``-style YAML description (see
-:mod:`vbi_ros.launcher`). At the end the estimators' final estimates are printed next to
-the bridge model's nearest modes.
+:mod:`vbi_ros.launcher`). ``--foxglove`` adds the ``foxglove`` node, which serves every topic to
+Foxglove on ws://127.0.0.1:8765 (``--foxglove-port``; :mod:`vbi_ros.nodes.foxglove_node`).
+At the end the estimators' final estimates are printed next to the bridge model's nearest
+modes.
 
 A graph without a simulator has no ``/clock``: its nodes wait for one, so ``--duration`` is
 then wall time (without it, the graph runs until Ctrl-C), and a line on stderr says so. A
@@ -40,6 +42,7 @@ NODE_EXECUTABLES = {
     "estimator": "estimator_node",
     "estimator_vertical": "estimator_node",
     "recorder": "recorder_node",
+    "foxglove": "foxglove_node",
 }
 DEFAULT_NODES = ("wind", "simulator", "estimator")
 
@@ -75,6 +78,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--params", metavar="FILE", help="ROS parameter file for the nodes")
     parser.add_argument(
         "--launch", metavar="FILE", help="launch description (launch_ros YAML) to run instead"
+    )
+    parser.add_argument(
+        "--foxglove",
+        action="store_true",
+        help="serve every topic to Foxglove over its WebSocket protocol (node foxglove)",
+    )
+    parser.add_argument(
+        "--foxglove-port",
+        type=int,
+        metavar="PORT",
+        help="the Foxglove server's port on 127.0.0.1 (default 8765; 0: a free one, logged; "
+        "implies --foxglove)",
     )
     parser.add_argument(
         "launch_file",
@@ -118,12 +133,21 @@ def _node_list(args: argparse.Namespace) -> list[str]:
             raise CliError(f"--nodes {args.nodes!r} names a node twice")
     if args.record and "recorder" not in nodes:
         nodes.append("recorder")
+    if _foxglove(args) and "foxglove" not in nodes:
+        nodes.append("foxglove")
     if getattr(args, "vertical", False) and "estimator_vertical" not in nodes:
         nodes.append("estimator_vertical")
     if "recorder" in nodes and not args.record:
         raise CliError("the recorder needs --record DIR")
     # The recorder starts first and stops last.
     return sorted(nodes, key=lambda n: n != "recorder")
+
+
+def _foxglove(args: argparse.Namespace) -> bool:
+    """Whether the graph gets the Foxglove node (``--foxglove`` or ``--foxglove-port``)."""
+    return (
+        bool(getattr(args, "foxglove", False)) or getattr(args, "foxglove_port", None) is not None
+    )
 
 
 def _scenario_source(args: argparse.Namespace) -> str:
@@ -175,6 +199,9 @@ def _check_arguments(args: argparse.Namespace) -> None:
         raise CliError(f"--duration {args.duration!r} must be a positive number of seconds")
     if args.grace <= 0.0 or not math.isfinite(args.grace):
         raise CliError(f"--grace {args.grace!r} must be a positive number of seconds")
+    port = getattr(args, "foxglove_port", None)
+    if port is not None and not 0 <= port <= 65535:
+        raise CliError(f"--foxglove-port {port}: a port is 0 (a free one) to 65535")
     for option in ("params", "launch"):
         value = getattr(args, option)
         if value and not Path(value).is_file():
@@ -251,6 +278,8 @@ def build_graph(
             )
             for s in specs
         ]
+        if _foxglove(args) and all(s.executable != "foxglove_node" for s in specs):
+            specs.append(NodeSpec(package="vbi_ros", executable="foxglove_node", name="foxglove"))
     values: dict[str, dict[str, Any]] = {}
     for spec in specs:
         extra: dict[str, Any] = {}
@@ -260,6 +289,10 @@ def build_graph(
                 extra["duration_s"] = float(args.duration)
         elif spec.executable == "recorder_node" and args.record:
             extra["output"] = str(Path(args.record).resolve())
+        elif (
+            spec.executable == "foxglove_node" and getattr(args, "foxglove_port", None) is not None
+        ):
+            extra["port"] = int(args.foxglove_port)
         if extra:
             values[spec.name] = extra
     return specs, values

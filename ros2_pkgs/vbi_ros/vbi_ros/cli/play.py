@@ -6,7 +6,8 @@ playback time at ``--clock`` Hz. With ``--start-paused``, playback waits until t
 ``paused`` parameter is set to false (or its ``~/pause`` service is called with ``data:
 false``). With ``--interactive``, the keyboard drives it: space or ``p`` pauses and resumes,
 ``q`` quits (stdin is read in its own thread, one key at a time from a terminal, else line
-by line). JSON (``--json``): ``{"bag", "rate", "passes",
+by line). ``--foxglove`` serves the replay to Foxglove on ws://127.0.0.1:8765
+(``--foxglove-port``). JSON (``--json``): ``{"bag", "rate", "passes",
 "interrupted", "published": {topic: n}, "skipped": {topic: why}}``.
 """
 
@@ -17,6 +18,7 @@ import contextlib
 import math
 import os
 import signal
+import subprocess
 import sys
 import threading
 from typing import TYPE_CHECKING, Any
@@ -77,6 +79,48 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="TOPIC",
         help="start once each of these topics has a subscriber",
     )
+    parser.add_argument(
+        "--foxglove",
+        action="store_true",
+        help="serve the replay to Foxglove over its WebSocket protocol (a foxglove node)",
+    )
+    parser.add_argument(
+        "--foxglove-port",
+        type=int,
+        metavar="PORT",
+        help="the Foxglove server's port on 127.0.0.1 (default 8765; 0: a free one, logged; "
+        "implies --foxglove)",
+    )
+
+
+@contextlib.contextmanager
+def _foxglove_node(args: argparse.Namespace) -> Iterator[None]:
+    """With ``--foxglove``: the foxglove node (:mod:`vbi_ros.nodes.foxglove_node`) as a process
+    beside the player, its output on stderr, ended by its pid (SIGINT first) after the player;
+    it also ends if this process dies (it watches its parent's pid, as under ``vbi launch``)."""
+    port = getattr(args, "foxglove_port", None)
+    if not getattr(args, "foxglove", False) and port is None:
+        yield
+        return
+    if port is not None and not 0 <= port <= 65535:
+        raise CliError(f"--foxglove-port {port}: a port is 0 (a free one) to 65535")
+    from vbi_ros.launcher import LAUNCHER_PID_VARIABLE, NodeSpec, node_command, node_environment
+
+    command = node_command(NodeSpec("vbi_ros", "foxglove_node", "foxglove"), [])
+    if port is not None:
+        command += ["-p", f"port:={port}"]
+    env = node_environment(os.environ)
+    env[LAUNCHER_PID_VARIABLE] = str(os.getpid())
+    process = subprocess.Popen(command, env=env, stdout=sys.stderr)
+    try:
+        yield
+    finally:
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if process.poll() is not None:
+                break
+            process.send_signal(sig)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                process.wait(timeout=5.0)
 
 
 def _keys(stream: TextIO) -> Iterator[str]:
@@ -199,7 +243,7 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
 
     progress.note(f"playing {args.bag} at rate {config.rate:g}")
     keyboard = _keyboard(nodes, sys.stdin) if args.interactive else contextlib.nullcontext()
-    with keyboard:
+    with keyboard, _foxglove_node(args):
         status = run_node(factory, ["vbi-play"], name="vbi play")
     if not nodes:
         raise CliError(f"{args.bag}: the player could not start")

@@ -11,8 +11,12 @@ which best-effort subscribers accept too, for a bag of a best-effort sensor play
 the estimator, which asks for reliable). ``paused`` (a parameter, ``vbi param set /player
 paused true``, or the ``std_srvs/srv/SetBool`` service ``~/pause``: ``data: true`` pauses,
 ``false`` resumes) holds the playback clock; ``loop`` starts over, so the clock
-jumps back and the estimator resets. Topics whose type is not installed here (e.g.
-``/tf_static``: no tf2_msgs wheel) are skipped with a warning. The bag reading is
+jumps back and the estimator resets. ``/tf`` and ``/tf_static`` are played like the other
+topics (``tf2_msgs`` is built into the venv, ``ros2_pkgs/tf2_msgs``); a playback that starts
+after a latched topic's last message before the start (``--start-offset``: ``/tf_static``,
+``/bridge/markers``, ``/bridge/modes``) first publishes that message, as the recorded graph
+held it for late joiners, so the static frames are there. Topics whose type is not
+installed here are skipped with a warning. The bag reading is
 :class:`vbi_ros.bag.reader.BagReader`; this node adapts it to rclpy.
 """
 
@@ -300,6 +304,8 @@ class PlayerNode(Node):
             self._anchor_wall_ns = self._steady.now().nanoseconds
             self._anchor_bag_ns = start_ns
         self._next_clock_ns = self._anchor_wall_ns
+        for message in self._latched_before(start_ns):
+            self._publish(message)
         messages = self.reader.messages(
             topics=list(self._outputs), start_ns=start_ns, end_ns=end_ns
         )
@@ -308,6 +314,18 @@ class PlayerNode(Node):
                 return False
             self._publish(message)
         return True
+
+    def _latched_before(self, start_ns: int) -> list[RawMessage]:
+        """The last message before ``start_ns`` of each played latched topic, in log order."""
+        latched = [
+            name
+            for name, publisher in self._outputs.items()
+            if publisher.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        ]
+        if not latched or start_ns <= (self.reader.start_ns or 0):
+            return []
+        last = {m.topic: m for m in self.reader.messages(topics=latched, end_ns=start_ns)}
+        return sorted(last.values(), key=lambda m: m.log_time_ns)
 
     def _publish(self, message: RawMessage) -> None:
         self._outputs[message.topic].publish(message.data)
