@@ -135,7 +135,7 @@ BAD = {
     "empty_dir": "not a bag",
     "empty_file": "empty file",
     "not_mcap": "not an MCAP file",
-    "sqlite3": "storage 'sqlite3' is not supported",
+    "sqlite3": "cannot open the sqlite3 bag",
     "ros1": "ROS 1 bag",
     "foreign": "is not ros2",
 }

@@ -1,12 +1,15 @@
-"""Bags without rclpy: rosbag2 directories with one MCAP file (mcap + rosbags only).
+"""Bags without rclpy: rosbag2 directories of MCAP files, and sqlite3 ones to read (mcap +
+rosbags only).
 
 API index:
 
 - :class:`~vbi_ros.bag.writer.BagWriter`: create a bag, register topics (schema with the
   full ros2msg definition, offered QoS, type hash), append CDR messages, flush, close
-  (summary, ``rosbag2`` metadata record, ``metadata.yaml`` version 9).
-- :class:`~vbi_ros.bag.reader.BagReader`: open a bag directory or ``.mcap`` file, read its
-  topics and messages in log-time order; salvages a file whose writer was killed.
+  (summary, ``rosbag2`` metadata record, ``metadata.yaml`` version 9); chunk compression,
+  and splitting into ``<bag>_N.mcap`` files by size or duration.
+- :class:`~vbi_ros.bag.reader.BagReader`: open a bag directory (MCAP, one file or split;
+  sqlite3) or an ``.mcap`` or ``.db3`` file, read its topics and messages in log-time order;
+  salvages a file whose writer was killed.
 - :func:`~vbi_ros.bag.recover.reindex`: copy a damaged bag into a new, complete one.
 - :func:`~vbi_ros.bag.identify.identify`: the online estimator over a bag's IMU and odometry.
 - :mod:`~vbi_ros.bag.definitions`: full message definitions and RIHS01 hashes.

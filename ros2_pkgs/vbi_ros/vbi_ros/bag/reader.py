@@ -1,27 +1,42 @@
-"""Read a rosbag2 MCAP bag (a directory with ``metadata.yaml``, or one ``.mcap`` file).
+"""Read a rosbag2 bag: MCAP (one file or split into several) or sqlite3 (``.db3``).
 
-The reader never writes. A complete file is read through its summary (indexed, in log-time
-order). A file whose writer was killed (no footer or summary, a torn last record) is read
-front to back and salvaged: every complete chunk counts, the rest is dropped, and
-:attr:`BagReader.warnings` says so (``vbi bag reindex`` makes it whole). Anything that is not
-a rosbag2 MCAP bag (a missing path, an empty directory or file, a ROS 1 bag, an sqlite3
-bag, a file without the MCAP magic) raises :class:`~vbi_ros.bag.errors.BagError` with one
-line that names the path.
+A bag is a directory with ``metadata.yaml``, or one ``.mcap`` or ``.db3`` file. The reader
+never writes. A bag split into several files (``<bag>_0.mcap``, ``<bag>_1.mcap``, ...:
+``metadata.yaml``'s ``relative_file_paths``, or, without it, every ``.mcap`` file of the
+directory in the order of its index) reads as one: its topics and counts are the sums over
+the files, its messages come in log-time order across them.
 
-Every chunk is checked when the bag is opened: it must decompress and match the CRC of its
+MCAP files are read with the mcap library. A complete file is read through its summary
+(indexed, in log-time order). A file whose writer was killed (no footer or summary, a torn
+last record) is read front to back and salvaged: every complete chunk counts, the rest is
+dropped, and :attr:`BagReader.warnings` says so (``vbi bag reindex`` makes it whole). Every
+chunk is checked when the bag is opened: it must decompress and match the CRC of its
 uncompressed records. A chunk that does not (bytes changed on disk) is damaged: the reader
-raises :class:`~vbi_ros.bag.errors.BagError` with one line that names the chunk (its byte
-offset, topics and log-time range), unless it was opened with ``drop_damaged=True`` (what
-``vbi bag reindex`` does), which reads every other chunk and says what it dropped.
+raises :class:`~vbi_ros.bag.errors.BagError` with one line that names the chunk (its file,
+byte offset, topics and log-time range), unless it was opened with ``drop_damaged=True``
+(what ``vbi bag reindex`` does), which reads every other chunk and says what it dropped.
+
+sqlite3 bags (``storage_identifier: sqlite3``, ``.db3`` files; split, and rosbag2's file or
+message compression too) are read with rosbags (:class:`rosbags.rosbag2.Reader`), once at
+opening for the exact per-topic counts and time spans. A topic whose bag has no ros2msg
+definition (sqlite3 schema below 4) takes the installed one
+(:func:`~vbi_ros.bag.definitions.message_definition`) when there is one.
+
+Anything that is not a rosbag2 bag (a missing path, an empty directory or file, a ROS 1 bag,
+a file without the MCAP magic, a file that is not an sqlite3 bag) raises
+:class:`~vbi_ros.bag.errors.BagError` with one line that names the path.
 """
 
 from __future__ import annotations
 
+import contextlib
+import heapq
+import re
 import struct
 import zlib
 from bisect import insort
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +55,8 @@ from vbi_ros.bag.tail import stop_at_zero_tail
 from vbi_ros.bag.writer import METADATA_FILE
 
 MAGIC = b"\x89MCAP0\r\n"
+#: The storages read here (``metadata.yaml``'s ``storage_identifier``).
+STORAGES = ("mcap", "sqlite3")
 # What a damaged file raises inside the mcap library while being read.
 _DAMAGE = (
     McapError,
@@ -53,6 +70,7 @@ _DAMAGE = (
     RuntimeError,  # lz4's decompression error
 )
 NS_PER_S = 1e9
+_INDEX = re.compile(r"_(\d+)$")
 
 
 def _reason(exc: BaseException) -> str:
@@ -137,45 +155,55 @@ def _chunk_record_size(chunk: Chunk) -> int:
     return 1 + 8 + fields
 
 
-def find_mcap(path: Path) -> tuple[Path, Path | None]:
-    """``(mcap file, metadata.yaml or None)`` of a bag directory or file.
+def _file_order(path: Path) -> tuple[int, str]:
+    """Sort key of a bag's files: the index of ``<bag>_<index>.<ext>``, then the name."""
+    match = _INDEX.search(path.stem)
+    return (int(match.group(1)) if match else -1, path.name)
+
+
+@dataclass(frozen=True)
+class BagFiles:
+    """Where a bag's data is: its storage, its files in order, its ``metadata.yaml``."""
+
+    storage: str
+    files: tuple[Path, ...]
+    metadata_path: Path | None
+
+
+def find_files(path: Path) -> BagFiles:
+    """The storage and files of a bag directory or file.
 
     Raises:
-        BagError: the path is missing or holds no single MCAP file.
+        BagError: the path is missing, holds no bag, a listed file is missing, or the storage
+            is neither mcap nor sqlite3.
     """
     if not path.exists():
         raise BagError(f"{path}: no such bag (file or directory)")
     if path.is_file():
         if path.suffix == ".bag":
-            raise BagError(f"{path}: a ROS 1 bag; only rosbag2 MCAP bags are read here")
-        if path.suffix == ".db3":
-            raise BagError(f"{path}: an sqlite3 rosbag2 file; only the mcap storage is read here")
+            raise BagError(f"{path}: a ROS 1 bag; only rosbag2 bags (mcap, sqlite3) are read")
         meta = path.parent / METADATA_FILE
-        return path, meta if meta.is_file() else None
+        storage = "sqlite3" if path.suffix == ".db3" else "mcap"
+        return BagFiles(storage, (path,), meta if meta.is_file() else None)
     meta = path / METADATA_FILE
-    listed: list[str] = []
     if meta.is_file():
         info = _metadata(meta)
-        storage = str(info.get("storage_identifier", ""))
-        if storage and storage != "mcap":
-            raise BagError(f"{path}: storage '{storage}' is not supported (only mcap)")
+        storage = str(info.get("storage_identifier", "") or "mcap")
+        if storage not in STORAGES:
+            raise BagError(f"{path}: storage '{storage}' is not supported (only {STORAGES})")
         listed = [str(p) for p in info.get("relative_file_paths") or []]
-        if len(listed) > 1:
-            raise BagError(f"{path}: a split bag of {len(listed)} files is not supported")
+        for name in listed:
+            if not (path / Path(name).name).is_file():
+                raise BagError(f"{path}: {METADATA_FILE} names {name}, which is missing")
         if listed:
-            file_path = path / listed[0]
-            if not file_path.is_file():
-                raise BagError(f"{path}: {METADATA_FILE} names {listed[0]}, which is missing")
-            return file_path, meta
-    files = sorted(path.glob("*.mcap"))
-    if not files:
-        others = sorted(p.name for p in path.glob("*.db3"))
-        if others:
-            raise BagError(f"{path}: an sqlite3 rosbag2 bag; only the mcap storage is read here")
-        raise BagError(f"{path}: not a bag (no {METADATA_FILE} and no .mcap file)")
-    if len(files) > 1:
-        raise BagError(f"{path}: {len(files)} .mcap files; a split bag is not supported")
-    return files[0], meta if meta.is_file() else None
+            return BagFiles(storage, tuple(path / Path(n).name for n in listed), meta)
+    mcaps = sorted(path.glob("*.mcap"), key=_file_order)
+    if mcaps:
+        return BagFiles("mcap", tuple(mcaps), meta if meta.is_file() else None)
+    db3s = sorted(path.glob("*.db3"), key=_file_order)
+    if db3s:
+        return BagFiles("sqlite3", tuple(db3s), meta if meta.is_file() else None)
+    raise BagError(f"{path}: not a bag (no {METADATA_FILE}, no .mcap or .db3 file)")
 
 
 def _metadata(path: Path) -> dict[str, Any]:
@@ -190,34 +218,30 @@ def _metadata(path: Path) -> dict[str, Any]:
     return info
 
 
-class BagReader:
-    """The topics and messages of one bag; read-only.
+def _add_time(topic: TopicInfo, t_ns: int) -> None:
+    topic.count += 1
+    topic.first_ns = t_ns if topic.first_ns is None else min(topic.first_ns, t_ns)
+    topic.last_ns = t_ns if topic.last_ns is None else max(topic.last_ns, t_ns)
 
-    Args:
-        path: bag directory or ``.mcap`` file.
-        drop_damaged: read a bag with damaged chunks without them (with a warning each)
-            instead of refusing it.
+
+class _McapFile:
+    """The topics and messages of one MCAP file of a bag (see the module's docstring).
 
     Attributes:
-        path: as given.
-        file_path: the MCAP file read.
+        file_path: the file.
         topics: per topic name, in the order of the file's channels.
-        warnings: what was wrong but could be salvaged (one line each).
-        complete: the file has its summary (it was closed properly) and no damaged chunk.
-        damaged: the chunks that fail their check (only with ``drop_damaged``).
-        metadata: the rosbag2 metadata (from metadata.yaml or the MCAP record), may be {}.
-
-    Raises:
-        BagError: not a readable rosbag2 MCAP bag, or a chunk is damaged (without
-            ``drop_damaged``).
+        warnings, damaged: what was salvaged, and the chunks that fail their check.
+        complete: the file has its summary and no damaged chunk.
+        record_metadata: the file's ``rosbag2`` metadata record ({} if none).
+        compression: the compression of its first chunk ('' without chunks).
     """
 
-    def __init__(self, path: str | Path, *, drop_damaged: bool = False) -> None:
-        self.path = Path(path)
-        self.file_path, meta_path = find_mcap(self.path)
+    def __init__(self, file_path: Path) -> None:
+        self.file_path = file_path
         self.warnings: list[str] = []
         self.damaged: list[DamagedChunk] = []
-        self.metadata: dict[str, Any] = _metadata(meta_path) if meta_path else {}
+        self.record_metadata: dict[str, Any] = {}
+        self.compression = ""
         self._check_magic()
         self._schemas: dict[int, Schema] = {}
         self._channels: dict[int, Channel] = {}
@@ -227,20 +251,6 @@ class BagReader:
         if not summary:
             self._salvage()
         self.complete = summary and not self.damaged
-        if self.damaged:
-            self._refuse_or_warn(drop_damaged)
-        if meta_path is None and self.path.is_dir():
-            self.warnings.append(
-                f"{self.path}: no {METADATA_FILE} (the writer did not close the bag); "
-                f"`vbi bag reindex {self.path}` rebuilds it"
-            )
-        custom = self.metadata.get("custom_data")
-        mixed = str(custom.get("multiple_publishers", "")) if isinstance(custom, dict) else ""
-        if mixed:
-            self.warnings.append(
-                f"{self.path}: recorded with several publishers on {mixed.replace(',', ', ')}; "
-                "their messages are mixed (custom_data 'publishers' names them)"
-            )
 
     def _check_magic(self) -> None:
         try:
@@ -270,9 +280,10 @@ class BagReader:
         self._channels = dict(summary.channels)
         for channel in self._channels.values():
             self._add_channel(channel)
+        if summary.chunk_indexes:
+            self.compression = summary.chunk_indexes[0].compression
         self._check_chunks(summary.chunk_indexes)
-        if not self.metadata:
-            self.metadata = self._metadata_record(meta)
+        self.record_metadata = self._metadata_record(meta)
         return True
 
     def _check_chunks(self, indexes: list[ChunkIndex]) -> None:
@@ -315,18 +326,8 @@ class BagReader:
 
     def _count(self, record: Message, kept: list[RawMessage]) -> None:
         topic = self.topics[self._channels[record.channel_id].topic]
-        topic.count += 1
-        t = record.log_time
-        topic.first_ns = t if topic.first_ns is None else min(topic.first_ns, t)
-        topic.last_ns = t if topic.last_ns is None else max(topic.last_ns, t)
-        kept.append(RawMessage(topic.name, t, bytes(record.data)))
-
-    def _refuse_or_warn(self, drop_damaged: bool) -> None:
-        lines = [chunk.describe(self.file_path) for chunk in self.damaged]
-        if not drop_damaged:
-            more = f" (and {len(lines) - 1} more damaged chunks)" if len(lines) > 1 else ""
-            raise BagError(f"{lines[0]}{more}; `vbi bag reindex {self.path}` drops it")
-        self.warnings += [f"{line}; dropped" for line in lines]
+        _add_time(topic, record.log_time)
+        kept.append(RawMessage(topic.name, record.log_time, bytes(record.data)))
 
     @staticmethod
     def _metadata_record(records: Iterable[Metadata]) -> dict[str, Any]:
@@ -388,6 +389,7 @@ class BagReader:
                         continue
                     damaged = None
                     if isinstance(record, Chunk):
+                        self.compression = self.compression or record.compression
                         try:
                             inner = breakup_chunk(record, validate_crc=True)
                         except _DAMAGE as exc:
@@ -425,6 +427,272 @@ class BagReader:
         elif isinstance(item, Message) and item.channel_id in self._channels:
             self._count(item, messages)
 
+    def messages(
+        self, wanted: set[str] | None, start_ns: int | None, end_ns: int | None
+    ) -> Iterator[RawMessage]:
+        """This file's messages in log-time order (of ``wanted`` topics, in the range)."""
+        if self._salvaged is not None:
+            for message in self._salvaged:
+                if wanted is not None and message.topic not in wanted:
+                    continue
+                if start_ns is not None and message.log_time_ns < start_ns:
+                    continue
+                if end_ns is not None and message.log_time_ns >= end_ns:
+                    continue
+                yield message
+            return
+        try:
+            with self.file_path.open("rb") as stream:
+                reader = SeekingReader(stream)
+                for _schema, channel, record in reader.iter_messages(
+                    topics=None if wanted is None else sorted(wanted),
+                    starting_at=start_ns,
+                    ending_before=end_ns,
+                    log_time_order=True,
+                ):
+                    yield RawMessage(channel.topic, record.log_time, bytes(record.data))
+        except _DAMAGE as exc:
+            raise BagError(f"{self.file_path}: damaged while reading ({exc})") from None
+
+
+def _qos_mapping(qos: Any) -> dict[str, Any]:
+    """A rosbags ``Qos`` as the mapping :func:`~vbi_ros.bag.qos.from_mapping` reads."""
+
+    def name(value: Any, allowed: tuple[str, ...]) -> str:
+        text = str(value.name).lower()
+        return text if text in allowed else "unknown"
+
+    def duration(value: Any) -> dict[str, int]:
+        return {"sec": int(value.sec), "nsec": int(value.nsec)}
+
+    return {
+        "history": name(qos.history, bag_qos.HISTORY),
+        "depth": int(qos.depth),
+        "reliability": name(qos.reliability, bag_qos.RELIABILITY),
+        "durability": name(qos.durability, bag_qos.DURABILITY),
+        "deadline": duration(qos.deadline),
+        "lifespan": duration(qos.lifespan),
+        "liveliness": name(qos.liveliness, bag_qos.LIVELINESS),
+        "liveliness_lease_duration": duration(qos.liveliness_lease_duration),
+        "avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions),
+    }
+
+
+@contextlib.contextmanager
+def _rosbags_errors(path: Path, doing: str) -> Iterator[None]:
+    """Turn rosbags', apsw's and zstd's errors into one :class:`BagError` line."""
+    import apsw
+    from rosbags.rosbag2 import ReaderError
+
+    try:
+        yield
+    except (ReaderError, apsw.Error, ZstdError, OSError) as exc:
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise BagError(f"{path}: {doing} the sqlite3 bag ({text})") from None
+
+
+class _Sqlite3Bag:
+    """The topics and messages of an sqlite3 bag (a directory with ``metadata.yaml``, or one
+    ``.db3`` file), read with rosbags; same attributes as :class:`_McapFile`."""
+
+    def __init__(self, path: Path) -> None:
+        from rosbags.rosbag2 import Reader
+
+        self.file_path = path
+        self.warnings: list[str] = []
+        self.damaged: list[DamagedChunk] = []
+        self.record_metadata: dict[str, Any] = {}
+        self.compression = ""
+        self.complete = True
+        self.topics: dict[str, TopicInfo] = {}
+        with _rosbags_errors(path, "cannot open"):
+            self._reader = Reader(path)
+            self._reader.open()
+        self._connections: dict[str, Any] = {}
+        try:
+            self.compression = self._reader.compression_format or ""
+            for connection in self._reader.connections:
+                self._add_connection(connection)
+            with _rosbags_errors(self.file_path, "cannot read"):
+                for connection, t_ns, _data in self._reader.messages(self._selected(None)):
+                    _add_time(self.topics[connection.topic], t_ns)
+        except BaseException:
+            self._reader.close()
+            raise
+
+    def _add_connection(self, connection: Any) -> None:
+        name = connection.topic
+        if name in self.topics:
+            if self.topics[name].msgtype != definitions.full_name(connection.msgtype):
+                self.warnings.append(
+                    f"{self.file_path}: topic {name} has several types; reading "
+                    f"{self.topics[name].msgtype} only"
+                )
+            return
+        ext = connection.ext
+        if getattr(ext, "serialization_format", "cdr") != "cdr":
+            raise BagError(
+                f"{self.file_path}: topic {name} is serialized as "
+                f"'{ext.serialization_format}', not cdr; not a ROS 2 bag"
+            )
+        msgtype = definitions.full_name(connection.msgtype)
+        definition = connection.msgdef.data if connection.msgdef.format.name == "MSG" else ""
+        if not definition:
+            try:
+                definition = definitions.message_definition(msgtype)
+            except DefinitionError:
+                definition = ""
+        where = f"{self.file_path}: {name} offered_qos_profiles"
+        profiles = [
+            bag_qos.from_mapping(_qos_mapping(q), where)
+            for q in getattr(ext, "offered_qos_profiles", [])
+        ]
+        self._connections[name] = connection
+        self.topics[name] = TopicInfo(
+            name=name,
+            msgtype=msgtype,
+            offered_qos=profiles,
+            definition=definition,
+            type_hash=connection.digest or "",
+        )
+
+    def _selected(self, wanted: set[str] | None) -> list[Any]:
+        return [c for t, c in self._connections.items() if wanted is None or t in wanted]
+
+    def messages(
+        self, wanted: set[str] | None, start_ns: int | None, end_ns: int | None
+    ) -> Iterator[RawMessage]:
+        """The bag's messages in log-time order (of ``wanted`` topics, in the range)."""
+        selected = self._selected(wanted)
+        if not selected:
+            return
+        with _rosbags_errors(self.file_path, "cannot read"):
+            for connection, t_ns, data in self._reader.messages(selected, start_ns, end_ns):
+                yield RawMessage(connection.topic, t_ns, bytes(data))
+
+    def close(self) -> None:
+        """Close the rosbags reader (its database handles, a decompressed copy)."""
+        if self._reader.is_open:
+            self._reader.close()
+
+
+class BagReader:
+    """The topics and messages of one bag; read-only.
+
+    Args:
+        path: bag directory, or one ``.mcap`` or ``.db3`` file.
+        drop_damaged: read a bag with damaged chunks without them (with a warning each)
+            instead of refusing it.
+
+    Attributes:
+        path: as given.
+        storage: ``mcap`` or ``sqlite3``.
+        file_paths: the files read, in order (one per split; a bag directory's ``.db3``
+            files for sqlite3).
+        file_path: the first of them.
+        topics: per topic name, in the order of the files' channels; counts and times over
+            all files.
+        warnings: what was wrong but could be salvaged (one line each).
+        complete: every file has its summary (it was closed properly) and no damaged chunk.
+        damaged: the chunks that fail their check (only with ``drop_damaged``), per file.
+        compression: the MCAP chunk compression (``none``, ``lz4``, ``zstd``) of the first
+            chunk, or the sqlite3 bag's compression format ('' if none).
+        metadata: the rosbag2 metadata (from metadata.yaml or the last file's MCAP record),
+            may be {}.
+
+    Raises:
+        BagError: not a readable rosbag2 bag, or a chunk is damaged (without
+            ``drop_damaged``).
+    """
+
+    def __init__(self, path: str | Path, *, drop_damaged: bool = False) -> None:
+        self.path = Path(path)
+        found = find_files(self.path)
+        self.storage = found.storage
+        self.file_paths = list(found.files)
+        self.file_path = self.file_paths[0]
+        self.metadata: dict[str, Any] = (
+            _metadata(found.metadata_path) if found.metadata_path else {}
+        )
+        self.warnings: list[str] = []
+        self._files: list[_McapFile | _Sqlite3Bag] = []
+        if self.storage == "sqlite3" and found.metadata_path and self.path.is_dir():
+            self._files.append(_Sqlite3Bag(self.path))  # rosbags reads splits, compression
+        elif self.storage == "sqlite3":
+            self._files += [_Sqlite3Bag(p) for p in self.file_paths]
+        else:
+            self._files += self._open_mcap(found)
+        if self.storage == "mcap":  # without a last file that was left out
+            self.file_paths = [f.file_path for f in self._files]
+        self.damaged: list[DamagedChunk] = [c for f in self._files for c in f.damaged]
+        self.complete = all(f.complete for f in self._files)
+        self.compression = next((f.compression for f in self._files if f.compression), "")
+        self.topics: dict[str, TopicInfo] = {}
+        for part in self._files:
+            self.warnings += part.warnings
+            self._merge(part)
+        if self.damaged:
+            self._refuse_or_warn(drop_damaged)
+        if not self.metadata and self.storage == "mcap":
+            self.metadata = self._files[-1].record_metadata
+        if found.metadata_path is None and self.path.is_dir():
+            self.warnings.append(
+                f"{self.path}: no {METADATA_FILE} (the writer did not close the bag); "
+                f"`vbi bag reindex {self.path}` rebuilds it"
+            )
+        custom = self.metadata.get("custom_data")
+        mixed = str(custom.get("multiple_publishers", "")) if isinstance(custom, dict) else ""
+        if mixed:
+            self.warnings.append(
+                f"{self.path}: recorded with several publishers on {mixed.replace(',', ', ')}; "
+                "their messages are mixed (custom_data 'publishers' names them)"
+            )
+
+    def _open_mcap(self, found: BagFiles) -> list[_McapFile | _Sqlite3Bag]:
+        """Each MCAP file; in a bag that was not closed, a last file that holds nothing yet
+        (the writer was killed as it began it) is left out with a warning."""
+        files: list[_McapFile | _Sqlite3Bag] = []
+        for index, file_path in enumerate(found.files):
+            last = index == len(found.files) - 1
+            try:
+                files.append(_McapFile(file_path))
+            except BagError as exc:
+                if not (last and files and found.metadata_path is None):
+                    raise
+                self.warnings.append(f"{exc}; left out (the writer was killed as it began it)")
+        return files
+
+    def _merge(self, part: _McapFile | _Sqlite3Bag) -> None:
+        for name, info in part.topics.items():
+            merged = self.topics.get(name)
+            if merged is None:
+                self.topics[name] = replace(info, offered_qos=list(info.offered_qos))
+                continue
+            if info.msgtype and merged.msgtype and info.msgtype != merged.msgtype:
+                raise BagError(
+                    f"{part.file_path}: topic {name} holds {info.msgtype}, where an earlier "
+                    f"file of the bag has {merged.msgtype}"
+                )
+            merged.count += info.count
+            for t_ns in (info.first_ns, info.last_ns):
+                if t_ns is not None:
+                    merged.first_ns = (
+                        t_ns if merged.first_ns is None else min(merged.first_ns, t_ns)
+                    )
+                    merged.last_ns = t_ns if merged.last_ns is None else max(merged.last_ns, t_ns)
+
+    def _refuse_or_warn(self, drop_damaged: bool) -> None:
+        lines = [chunk.describe(part.file_path) for part in self._files for chunk in part.damaged]
+        if not drop_damaged:
+            more = f" (and {len(lines) - 1} more damaged chunks)" if len(lines) > 1 else ""
+            raise BagError(f"{lines[0]}{more}; `vbi bag reindex {self.path}` drops it")
+        self.warnings += [f"{line}; dropped" for line in lines]
+
+    @property
+    def size_bytes(self) -> int:
+        """Bytes of the bag's files."""
+        return sum(p.stat().st_size for p in self.file_paths if p.is_file())
+
     @property
     def message_count(self) -> int:
         """Messages in the bag (all topics)."""
@@ -448,30 +716,14 @@ class BagReader:
         start_ns: int | None = None,
         end_ns: int | None = None,
     ) -> Iterator[RawMessage]:
-        """Messages in log-time order, optionally of some topics, in ``[start_ns, end_ns)``."""
+        """Messages in log-time order, optionally of some topics, in ``[start_ns, end_ns)``;
+        over the files of a split bag (an earlier file first at equal times)."""
         wanted = None if topics is None else set(topics)
-        if self._salvaged is not None:
-            for message in self._salvaged:
-                if wanted is not None and message.topic not in wanted:
-                    continue
-                if start_ns is not None and message.log_time_ns < start_ns:
-                    continue
-                if end_ns is not None and message.log_time_ns >= end_ns:
-                    continue
-                yield message
+        streams = [part.messages(wanted, start_ns, end_ns) for part in self._files]
+        if len(streams) == 1:
+            yield from streams[0]
             return
-        try:
-            with self.file_path.open("rb") as stream:
-                reader = SeekingReader(stream)
-                for _schema, channel, record in reader.iter_messages(
-                    topics=None if wanted is None else sorted(wanted),
-                    start_time=start_ns,
-                    end_time=end_ns,
-                    log_time_order=True,
-                ):
-                    yield RawMessage(channel.topic, record.log_time, bytes(record.data))
-        except _DAMAGE as exc:
-            raise BagError(f"{self.file_path}: damaged while reading ({exc})") from None
+        yield from heapq.merge(*streams, key=lambda m: m.log_time_ns)
 
     def typestore(self) -> Any:
         """A rosbags store that decodes every topic with a ros2msg schema."""
@@ -491,7 +743,7 @@ class BagReader:
                 return store.deserialize_cdr(message.data, msgtype)
             except Exception as exc:  # rosbags raises assorted errors on bad CDR
                 raise BagError(
-                    f"{self.file_path}: {message.topic} at {message.log_time_ns} ns "
+                    f"{self.path}: {message.topic} at {message.log_time_ns} ns "
                     f"does not decode as {msgtype} ({exc})"
                 ) from None
 

@@ -5,7 +5,9 @@ that passes its CRC check (see :class:`~vbi_ros.bag.reader.BagReader`; a damaged
 dropped, with a warning that names it) is copied, with the recorded schemas, offered
 QoS and type hashes, into a new bag directory that has its summary, its ``rosbag2``
 metadata record and ``metadata.yaml`` (what ``ros2 bag reindex`` and ``mcap recover`` do
-for their halves of the job).
+for their halves of the job). A split bag (an unclosed one: every ``.mcap`` file of its
+directory, in index order) is copied into one file; the chunks keep the input's
+compression. An sqlite3 bag is copied into an MCAP one.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from pathlib import Path
 
 from vbi_ros.bag.errors import BagWriteError
 from vbi_ros.bag.reader import BagReader, TopicInfo
-from vbi_ros.bag.writer import BagWriter
+from vbi_ros.bag.writer import COMPRESSIONS, BagWriter
 
 
 @dataclass(frozen=True)
@@ -69,7 +71,11 @@ def reindex(path: str | Path, output: str | Path | None = None) -> ReindexResult
     if target.resolve() == source.resolve():
         raise BagWriteError(f"{target}: the output must differ from the input bag")
     custom = reader.metadata.get("custom_data") or {}
-    writer = BagWriter(target, custom_data={str(k): str(v) for k, v in dict(custom).items()})
+    writer = BagWriter(
+        target,
+        compression=reader.compression if reader.compression in COMPRESSIONS else "none",
+        custom_data={str(k): str(v) for k, v in dict(custom).items()},
+    )
     try:
         _add_topics(writer, reader.topics.values())
         for message in reader.messages():
@@ -109,6 +115,7 @@ def canonical_copy(
     output: str | Path,
     *,
     exclude_topics: tuple[str, ...] = (),
+    compression: str = "zstd",
 ) -> ReindexResult:
     """A copy of a bag whose bytes depend only on its messages, not on the run's timing.
 
@@ -121,7 +128,8 @@ def canonical_copy(
     runs that publish the same values could differ in those bytes; the copy zeroes them and
     changes nothing else. The same scenario and seed then give the same bag, byte for byte
     (``make bag``). ``exclude_topics`` are left out (e.g. ``/diagnostics``, whose values are
-    wall-clock measurements).
+    wall-clock measurements). Chunks are compressed with ``compression`` (zstd: the
+    committed sample bags stay small).
 
     Raises:
         BagError: the input cannot be read. BagWriteError: ``output`` exists.
@@ -150,7 +158,7 @@ def canonical_copy(
         data = bytes(store.serialize_cdr(decode(message), msgtypes[message.topic]))
         rows.append((t_ns, message.topic, order, data))
     rows.sort(key=lambda row: row[:3])
-    writer = BagWriter(target)
+    writer = BagWriter(target, compression=compression)
     try:
         _add_topics(writer, topics)
         for t_ns, topic_name, _, data in rows:

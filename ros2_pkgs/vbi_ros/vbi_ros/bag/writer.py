@@ -1,16 +1,29 @@
-"""Write a rosbag2 directory: ``metadata.yaml`` (version 9) and one MCAP file (ros2 profile).
+"""Write a rosbag2 directory: ``metadata.yaml`` (version 9) and its MCAP files (ros2 profile).
 
-The MCAP file holds, per type, a ``ros2msg`` schema with the full definition
+Each MCAP file holds, per type, a ``ros2msg`` schema with the full definition
 (:mod:`vbi_ros.bag.definitions`); per topic a ``cdr`` channel whose metadata carries
 ``offered_qos_profiles`` (YAML) and ``topic_type_hash``; the messages (serialized CDR, as
-received); and at close the ``rosbag2`` metadata record (``serialized_metadata``: the same
-YAML as ``metadata.yaml``) and the summary section, as ``rosbag2_storage_mcap`` writes them.
+received); and at its close the ``rosbag2`` metadata record (``serialized_metadata``: the
+bag's metadata as far as it goes) and the summary section, as ``rosbag2_storage_mcap`` writes
+them. Chunks are compressed with ``compression`` (``none``, as ``ros2 bag record`` writes
+MCAP unless its storage config asks for ``Lz4`` or ``Zstd``; ``lz4``; ``zstd``).
+
+Splitting (rosbag2's sequential writer): the files are ``<bag>_0.mcap``, ``<bag>_1.mcap``,
+... A message goes to a new file when the current one holds a message already and either
+its size reaches ``max_bag_size_bytes`` (the bytes written plus the uncompressed records of
+the open chunk; the summary comes on top) or the message's log time is more than
+``max_bag_duration_s`` past the file's first message. Each file is a complete MCAP file on
+its own: every schema and channel is registered again in it, so the mcap library reads each
+file alone, and the channels' QoS lists are those of ``metadata.yaml``. ``metadata.yaml``
+lists the files (``relative_file_paths``) and, under ``files``, each one's path, starting
+time, duration and message count.
 
 Crash safety: chunks are bounded (``chunk_size_bytes`` of uncompressed records) and
 :meth:`BagWriter.flush` closes the open chunk and flushes it to the file, so a writer that is
-killed loses at most what came after its last flush; :func:`vbi_ros.bag.recover.reindex`
-makes such a file readable again. ``metadata.yaml`` is written (atomically) at close only,
-so its presence marks a bag that was closed properly.
+killed loses at most what came after its last flush; the files it had closed by a split are
+complete (summary, fsync). :func:`vbi_ros.bag.recover.reindex` makes such a bag readable
+again. ``metadata.yaml`` is written (atomically) at close only, so its presence marks a bag
+that was closed properly.
 
 A write that fails (``ENOSPC``: the disk is full; any ``OSError``) raises
 :class:`~vbi_ros.bag.errors.BagWriteError`, which names the file and what it keeps. The file
@@ -40,11 +53,17 @@ METADATA_FILE = "metadata.yaml"
 VERSION = 9
 ROS_DISTRO = "jazzy"
 LIBRARY = "vbi_ros.bag (mcap python)"
+COMPRESSIONS = ("none", "lz4", "zstd")
 _COMPRESSION = {
     "zstd": CompressionType.ZSTD,
     "lz4": CompressionType.LZ4,
     "none": CompressionType.NONE,
 }
+#: The smallest ``max_bag_size_bytes`` that splits (``rosbag2_storage_mcap``'s minimum).
+MIN_SPLIT_SIZE_BYTES = 1024
+#: Bytes of a message record besides its data (opcode, length, channel, sequence, times).
+_MESSAGE_OVERHEAD = 1 + 8 + 2 + 4 + 8 + 8
+NS_PER_S = 1_000_000_000
 
 
 class _Sink:
@@ -83,7 +102,10 @@ class _Sink:
 
 @dataclass
 class TopicRecord:
-    """One topic of a bag: its type, offered QoS and message count so far."""
+    """One topic of a bag: its type, offered QoS and message count so far.
+
+    ``channel_id`` is the topic's channel in the MCAP file being written.
+    """
 
     name: str
     msgtype: str
@@ -103,26 +125,53 @@ class _Span:
         self.start_ns = t_ns if self.start_ns is None else min(self.start_ns, t_ns)
         self.end_ns = t_ns if self.end_ns is None else max(self.end_ns, t_ns)
 
+    @property
+    def duration_ns(self) -> int:
+        if self.start_ns is None or self.end_ns is None:
+            return 0
+        return self.end_ns - self.start_ns
+
+
+@dataclass
+class FileRecord:
+    """One MCAP file of a bag: its name, message count and log-time span so far."""
+
+    name: str
+    count: int = 0
+    span: _Span = field(default_factory=_Span)
+
+    def entry(self) -> dict[str, Any]:
+        """Its ``files:`` entry in ``metadata.yaml``."""
+        return {
+            "path": self.name,
+            "starting_time": {"nanoseconds_since_epoch": self.span.start_ns or 0},
+            "duration": {"nanoseconds": self.span.duration_ns},
+            "message_count": self.count,
+        }
+
 
 def metadata_document(
-    file_name: str,
+    files: Sequence[FileRecord],
     topics: Sequence[TopicRecord],
-    start_ns: int | None,
-    end_ns: int | None,
     *,
-    compression: str = "",
     custom_data: dict[str, str] | None = None,
 ) -> dict[str, Any]:
-    """The ``rosbag2_bagfile_information`` mapping of a one-file MCAP bag (version 9)."""
-    start = start_ns or 0
-    duration = (end_ns - start_ns) if start_ns is not None and end_ns is not None else 0
-    count = sum(t.count for t in topics)
+    """The ``rosbag2_bagfile_information`` mapping of an MCAP bag of ``files`` (version 9).
+
+    The compression fields are rosbag2's own (file or message compression, which MCAP
+    storage does not use: its chunks carry their compression), so they stay empty.
+    """
+    span = _Span()
+    for record in files:
+        for t_ns in (record.span.start_ns, record.span.end_ns):
+            if t_ns is not None:
+                span.add(t_ns)
     return {
         "version": VERSION,
         "storage_identifier": "mcap",
-        "duration": {"nanoseconds": duration},
-        "starting_time": {"nanoseconds_since_epoch": start},
-        "message_count": count,
+        "duration": {"nanoseconds": span.duration_ns},
+        "starting_time": {"nanoseconds_since_epoch": span.start_ns or 0},
+        "message_count": sum(t.count for t in topics),
         "topics_with_message_count": [
             {
                 "topic_metadata": {
@@ -136,17 +185,10 @@ def metadata_document(
             }
             for t in topics
         ],
-        "compression_format": compression,
+        "compression_format": "",
         "compression_mode": "",
-        "relative_file_paths": [file_name],
-        "files": [
-            {
-                "path": file_name,
-                "starting_time": {"nanoseconds_since_epoch": start},
-                "duration": {"nanoseconds": duration},
-                "message_count": count,
-            }
-        ],
+        "relative_file_paths": [f.name for f in files],
+        "files": [f.entry() for f in files],
         "custom_data": dict(custom_data or {}),
         "ros_distro": ROS_DISTRO,
     }
@@ -165,6 +207,11 @@ def write_metadata_file(folder: Path, document: dict[str, Any]) -> Path:
     return path
 
 
+def file_name(bag: Path, index: int) -> str:
+    """The name of the bag's MCAP file ``index``: ``<bag>_<index>.mcap`` (rosbag2's)."""
+    return f"{bag.name}_{index}.mcap"
+
+
 @dataclass
 class BagWriter:
     """Write one rosbag2 MCAP bag into the new directory ``path``.
@@ -172,45 +219,66 @@ class BagWriter:
     Args:
         path: bag directory; must not exist yet (its parent is created).
         chunk_size_bytes: a chunk is closed when its records exceed this size.
-        compression: chunk compression, ``zstd`` (as ``ros2 bag record``), ``lz4`` or ``none``.
+        compression: chunk compression: ``none`` (``ros2 bag record``'s MCAP default),
+            ``lz4`` or ``zstd``.
+        max_bag_size_bytes: start a new file when the current one reaches this size
+            (0: never; else at least :data:`MIN_SPLIT_SIZE_BYTES`).
+        max_bag_duration_s: start a new file at a message more than this past the current
+            file's first message, in log time [s] (0: never).
         custom_data: string pairs stored as ``custom_data`` in the metadata.
 
     Raises:
-        BagWriteError: ``path`` exists, or the file cannot be created.
+        BagWriteError: ``path`` exists, the file cannot be created, or an option is invalid.
     """
 
     path: Path
     chunk_size_bytes: int = 256 * 1024
-    compression: str = "zstd"
+    compression: str = "none"
+    max_bag_size_bytes: int = 0
+    max_bag_duration_s: float = 0.0
     custom_data: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.path = Path(self.path)
         if self.compression not in _COMPRESSION:
-            raise BagWriteError(f"compression '{self.compression}': use {sorted(_COMPRESSION)}")
+            raise BagWriteError(f"compression '{self.compression}': use one of {COMPRESSIONS}")
         if self.chunk_size_bytes < 1024:
             raise BagWriteError(f"chunk_size_bytes = {self.chunk_size_bytes} is below 1024")
+        if self.max_bag_size_bytes != 0 and self.max_bag_size_bytes < MIN_SPLIT_SIZE_BYTES:
+            raise BagWriteError(
+                f"max_bag_size_bytes = {self.max_bag_size_bytes}: 0 (no split) or at least "
+                f"{MIN_SPLIT_SIZE_BYTES}"
+            )
+        if not 0.0 <= self.max_bag_duration_s < 1e9:  # also refuses NaN
+            raise BagWriteError(
+                f"max_bag_duration_s = {self.max_bag_duration_s}: 0 (no split) or a positive "
+                "number of seconds"
+            )
         if self.path.exists():
             raise BagWriteError(f"{self.path}: exists already; a bag is never overwritten")
-        self.file_path = self.path / f"{self.path.name}_0.mcap"
-        try:
-            self.path.mkdir(parents=True)
-            self._stream = _Sink(self.file_path)
-            self._writer = Writer(
-                self._stream,  # type: ignore[arg-type]
-                chunk_size=self.chunk_size_bytes,
-                compression=_COMPRESSION[self.compression],
-            )
-            self._writer.start(profile="ros2", library=LIBRARY)
-            self._writer.flush()
-        except OSError as exc:
-            raise BagWriteError(f"{self.path}: cannot create the bag ({exc.strerror})") from None
+        self._max_duration_ns = round(self.max_bag_duration_s * NS_PER_S)
+        self._definitions: dict[str, str] = {}
         self._schemas: dict[str, int] = {}
         self.topics: dict[str, TopicRecord] = {}
-        self._span = _Span()
+        self.files: list[FileRecord] = []
         self._closed = False
-        #: Messages in the file and the log time they reach, at the last complete flush.
+        #: Messages in the bag and the log time they reach, at the last complete flush.
         self._flushed: tuple[int, int | None] = (0, None)
+        try:
+            self.path.mkdir(parents=True)
+        except OSError as exc:
+            raise BagWriteError(f"{self.path}: cannot create the bag ({exc.strerror})") from None
+        self._open_file()
+
+    @property
+    def file_path(self) -> Path:
+        """The MCAP file being written (the last one)."""
+        return self.path / self.files[-1].name
+
+    @property
+    def file_paths(self) -> list[Path]:
+        """Every MCAP file of the bag, in order."""
+        return [self.path / f.name for f in self.files]
 
     @property
     def message_count(self) -> int:
@@ -221,6 +289,51 @@ class BagWriter:
     def closed(self) -> bool:
         """Whether :meth:`close` has run."""
         return self._closed
+
+    def _open_file(self) -> None:
+        """Start the next MCAP file and register every known schema and channel in it."""
+        record = FileRecord(file_name(self.path, len(self.files)))
+        self.files.append(record)
+        try:
+            self._stream = _Sink(self.path / record.name)
+        except OSError as exc:
+            self._closed = True
+            raise BagWriteError(
+                f"{self.path / record.name}: cannot create the file ({exc.strerror or exc})"
+            ) from None
+        self._pending = 0
+        self._seen_size = 0
+        try:
+            self._writer = Writer(
+                self._stream,  # type: ignore[arg-type]
+                chunk_size=self.chunk_size_bytes,
+                compression=_COMPRESSION[self.compression],
+            )
+            self._writer.start(profile="ros2", library=LIBRARY)
+            self._schemas = {}
+            for topic in self.topics.values():
+                topic.channel_id = self._register(topic)
+            self._writer.flush()
+        except OSError as exc:
+            raise self._failed(exc) from None
+
+    def _register(self, topic: TopicRecord) -> int:
+        """Register the topic's schema (once per file) and its channel; the channel id."""
+        if topic.msgtype not in self._schemas:
+            self._schemas[topic.msgtype] = self._writer.register_schema(
+                name=topic.msgtype,
+                encoding="ros2msg",
+                data=self._definitions[topic.msgtype].encode("utf-8"),
+            )
+        return self._writer.register_channel(
+            topic=topic.name,
+            message_encoding="cdr",
+            schema_id=self._schemas[topic.msgtype],
+            metadata={
+                "offered_qos_profiles": bag_qos.dump(topic.offered_qos),
+                "topic_type_hash": topic.type_hash,
+            },
+        )
 
     def add_topic(
         self,
@@ -251,34 +364,51 @@ class BagWriter:
             if known.msgtype != msgtype:
                 raise BagWriteError(f"topic {name}: registered as {known.msgtype}, not {msgtype}")
             return known
-        if msgtype not in self._schemas:
-            text = definition or definitions.message_definition(msgtype)
-            self._schemas[msgtype] = self._writer.register_schema(
-                name=msgtype, encoding="ros2msg", data=text.encode("utf-8")
-            )
+        if msgtype not in self._definitions:
+            self._definitions[msgtype] = definition or definitions.message_definition(msgtype)
         digest = type_hash or definitions.type_hash(msgtype)
-        profiles = list(offered_qos)
-        channel_id = self._writer.register_channel(
-            topic=name,
-            message_encoding="cdr",
-            schema_id=self._schemas[msgtype],
-            metadata={
-                "offered_qos_profiles": bag_qos.dump(profiles),
-                "topic_type_hash": digest,
-            },
-        )
-        record = TopicRecord(name, msgtype, digest, profiles, channel_id)
+        record = TopicRecord(name, msgtype, digest, list(offered_qos), 0)
+        record.channel_id = self._register(record)
         self.topics[name] = record
         return record
+
+    def _size(self) -> int:
+        """Bytes of the current file: written, plus the records of the open chunk."""
+        if self._stream.good != self._seen_size:  # a chunk went to the file
+            self._seen_size = self._stream.good
+            self._pending = 0
+        return self._stream.good + self._pending
+
+    def _should_split(self, log_time_ns: int) -> bool:
+        current = self.files[-1]
+        if current.count == 0:
+            return False
+        if self.max_bag_size_bytes and self._size() >= self.max_bag_size_bytes:
+            return True
+        start = current.span.start_ns
+        return bool(
+            self._max_duration_ns
+            and start is not None
+            and log_time_ns - start > self._max_duration_ns
+        )
+
+    def split(self) -> None:
+        """Close the current file (metadata record, summary) and go on in the next one."""
+        self._check_open()
+        self._finish_file()
+        self._open_file()
 
     def write(
         self, topic: str, log_time_ns: int, data: bytes, publish_time_ns: int | None = None
     ) -> None:
-        """Append one serialized message of a registered topic, logged at ``log_time_ns``."""
+        """Append one serialized message of a registered topic, logged at ``log_time_ns``
+        (in a new file first if the current one is full, see the module's docstring)."""
         self._check_open()
         record = self.topics.get(topic)
         if record is None:
             raise BagWriteError(f"topic {topic}: not registered with add_topic")
+        if self._should_split(log_time_ns):
+            self.split()
         try:
             self._writer.add_message(
                 channel_id=record.channel_id,
@@ -289,8 +419,11 @@ class BagWriter:
             )
         except OSError as exc:
             raise self._failed(exc) from None
+        self._pending += len(data) + _MESSAGE_OVERHEAD
         record.count += 1
-        self._span.add(log_time_ns)
+        current = self.files[-1]
+        current.count += 1
+        current.span.add(log_time_ns)
 
     def flush(self) -> None:
         """Close the open chunk and push everything to the file (what a crash keeps)."""
@@ -300,7 +433,11 @@ class BagWriter:
             os.fsync(self._stream.fileno())
         except OSError as exc:
             raise self._failed(exc) from None
-        self._flushed = (self.message_count, self._span.end_ns)
+        self._flushed = (self.message_count, self._end_ns())
+
+    def _end_ns(self) -> int | None:
+        ends = [f.span.end_ns for f in self.files if f.span.end_ns is not None]
+        return max(ends) if ends else None
 
     def _failed(self, exc: OSError) -> BagWriteError:
         """Cut the file back to its last complete record and close it; the error to raise."""
@@ -312,33 +449,30 @@ class BagWriter:
         self._closed = True
         count, end_ns = self._flushed
         until = f", up to log time {end_ns / 1e9:.3f} s" if end_ns is not None else ""
+        earlier = (
+            f"; the bag's {len(self.files) - 1} earlier file(s) are complete"
+            if len(self.files) > 1
+            else ""
+        )
         return BagWriteError(
             f"{self.file_path}: cannot write ({exc.strerror or exc}); the file keeps its "
             f"complete chunks (at least the {count} messages flushed{until}), without a "
-            f"summary (`vbi bag reindex {self.path} -o NEW` completes it)"
+            f"summary{earlier} (`vbi bag reindex {self.path} -o NEW` completes it)"
         )
 
     def metadata(self) -> dict[str, Any]:
         """The ``rosbag2_bagfile_information`` mapping for what is written so far."""
         return metadata_document(
-            self.file_path.name,
-            list(self.topics.values()),
-            self._span.start_ns,
-            self._span.end_ns,
-            compression="",
-            custom_data=self.custom_data,
+            self.files, list(self.topics.values()), custom_data=self.custom_data
         )
 
-    def close(self) -> None:
-        """Finish the MCAP file (metadata record, summary, footer) and write metadata.yaml."""
-        if self._closed:
-            return
-        document = self.metadata()
+    def _finish_file(self) -> None:
+        """The current file's ``rosbag2`` metadata record, summary and footer; fsync, close."""
         try:
             self._writer.add_metadata(
                 "rosbag2",
                 {
-                    "serialized_metadata": yaml.safe_dump(document, sort_keys=False),
+                    "serialized_metadata": yaml.safe_dump(self.metadata(), sort_keys=False),
                     "ROS_DISTRO": ROS_DISTRO,
                 },
             )
@@ -347,14 +481,20 @@ class BagWriter:
         except OSError as exc:
             raise self._failed(exc) from None
         self._stream.close()
+
+    def close(self) -> None:
+        """Finish the MCAP file (metadata record, summary, footer) and write metadata.yaml."""
+        if self._closed:
+            return
+        self._finish_file()
         self._closed = True
         try:
-            write_metadata_file(self.path, document)
+            write_metadata_file(self.path, self.metadata())
         except OSError as exc:
             with contextlib.suppress(OSError):
                 (self.path / f".{METADATA_FILE}.tmp").unlink()
             raise BagWriteError(
-                f"{self.path}: the MCAP file is complete, but {METADATA_FILE} cannot be "
+                f"{self.path}: the MCAP files are complete, but {METADATA_FILE} cannot be "
                 f"written ({exc.strerror or exc}); `vbi bag reindex` rebuilds it"
             ) from None
 

@@ -59,7 +59,7 @@ def add_subcommands(
         help="salvage a damaged bag into a new, complete one",
         description="salvage a damaged bag into a new, complete one (the input is kept)",
     )
-    action.add_argument("bag", metavar="BAG", help="bag directory or .mcap file")
+    action.add_argument("bag", metavar="BAG", help="bag directory, .mcap or .db3 file")
     action.add_argument(
         "-o", "--output", metavar="OUT", help="new bag directory (default: <BAG>_reindexed)"
     )
@@ -71,7 +71,7 @@ def add_subcommands(
         description="copy a bag so that its bytes depend only on its messages: each stamped "
         "message logged at its stamp, all sorted by (time, topic, recorded order)",
     )
-    canon.add_argument("bag", metavar="BAG", help="bag directory or .mcap file")
+    canon.add_argument("bag", metavar="BAG", help="bag directory, .mcap or .db3 file")
     canon.add_argument("-o", "--output", metavar="OUT", required=True, help="new bag directory")
     canon.add_argument(
         "--exclude-topics", nargs="+", default=[], metavar="TOPIC", help="topics to leave out"

@@ -39,7 +39,7 @@ HELP = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """``BAG``, the topics, and ``--set`` overrides of the estimator settings."""
-    parser.add_argument("bag", metavar="BAG", help="bag directory or .mcap file")
+    parser.add_argument("bag", metavar="BAG", help="bag directory, .mcap or .db3 file")
     add_estimator_arguments(parser)
 
 

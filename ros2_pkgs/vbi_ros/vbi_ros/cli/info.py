@@ -1,7 +1,8 @@
 """``vbi info BAG``: topics, types, counts, rates and duration of a bag (read-only).
 
-JSON (``--json``): ``{"bag", "file", "complete", "messages", "start_s", "end_s",
-"duration_s", "size_bytes", "topics": [{"name", "type", "count", "rate_hz",
+A bag is MCAP (one file or split) or sqlite3 (``.db3``), see :mod:`vbi_ros.bag.reader`.
+JSON (``--json``): ``{"bag", "storage", "file", "files", "complete", "messages", "start_s",
+"end_s", "duration_s", "size_bytes", "topics": [{"name", "type", "count", "rate_hz",
 "reliability", "durability"}], "warnings": [...]}``. A bag whose writer was killed is read as
 far as it goes, with a warning.
 """
@@ -21,8 +22,8 @@ NS_PER_S = 1e9
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """``BAG``: a bag directory or an ``.mcap`` file."""
-    parser.add_argument("bag", metavar="BAG", help="bag directory or .mcap file")
+    """``BAG``: a bag directory, or an ``.mcap`` or ``.db3`` file."""
+    parser.add_argument("bag", metavar="BAG", help="bag directory, .mcap or .db3 file")
 
 
 def warn(command: str, warnings: list[str]) -> None:
@@ -52,11 +53,13 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
             }
         )
     duration_s = (end - start) / NS_PER_S if start is not None and end is not None else 0.0
-    size_bytes = reader.file_path.stat().st_size
+    size_bytes = reader.size_bytes
     start_s = start / NS_PER_S if start is not None else None
     data = {
         "bag": str(reader.path),
+        "storage": reader.storage,
         "file": str(reader.file_path),
+        "files": [str(p) for p in reader.file_paths],
         "complete": reader.complete,
         "messages": reader.message_count,
         "start_s": start_s,
@@ -69,7 +72,8 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     width = max([len(t["name"]) for t in topics] + [5])
     type_width = max([len(t["type"]) for t in topics] + [4])
     lines = [
-        f"bag:       {reader.path} ({size_bytes / 1e6:.2f} MB, "
+        f"bag:       {reader.path} ({reader.storage}, {len(reader.file_paths)} "
+        f"file{'s' if len(reader.file_paths) != 1 else ''}, {size_bytes / 1e6:.2f} MB, "
         f"{'complete' if reader.complete else 'NOT closed properly'})",
         f"duration:  {duration_s:.3f} s (from {start_s or 0.0:.3f} s)",
         f"messages:  {reader.message_count}",

@@ -41,7 +41,7 @@ USES_SCENARIO = False
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``ros2 bag play`` that a replay of this graph needs."""
-    parser.add_argument("bag", metavar="BAG", help="bag directory or .mcap file")
+    parser.add_argument("bag", metavar="BAG", help="bag directory, .mcap or .db3 file")
     parser.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1)")
     parser.add_argument("--loop", action="store_true", help="start over at the end")
     parser.add_argument(
