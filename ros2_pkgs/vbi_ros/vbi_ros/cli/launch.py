@@ -75,6 +75,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="simulated time, s (default: until the test car has left the deck)",
     )
     parser.add_argument("--record", metavar="DIR", help="record every topic to this bag")
+    add_record_arguments(parser)
     parser.add_argument("--params", metavar="FILE", help="ROS parameter file for the nodes")
     parser.add_argument(
         "--launch", metavar="FILE", help="launch description (launch_ros YAML) to run instead"
@@ -141,6 +142,71 @@ def _node_list(args: argparse.Namespace) -> list[str]:
         raise CliError("the recorder needs --record DIR")
     # The recorder starts first and stops last.
     return sorted(nodes, key=lambda n: n != "recorder")
+
+
+def add_record_arguments(parser: argparse.ArgumentParser) -> None:
+    """The recording options of ``ros2 bag record`` (Jazzy) that the recorder takes; each
+    sets the recorder parameter of the same meaning (docs/bags.md has the mapping)."""
+    group = parser.add_argument_group("recording (with --record; as ros2 bag record)")
+    group.add_argument(
+        "--topics", nargs="+", default=[], metavar="TOPIC", help="record only these topics"
+    )
+    group.add_argument("--regex", "-e", metavar="RE", help="record topics matching RE too")
+    group.add_argument(
+        "--exclude-topics", nargs="+", default=[], metavar="TOPIC", help="never these topics"
+    )
+    group.add_argument(
+        "--exclude-regex",
+        metavar="RE",
+        help="never topics matching RE (default: /rosout and /parameter_events)",
+    )
+    group.add_argument(
+        "--max-bag-size",
+        type=int,
+        metavar="BYTES",
+        help="split into a new .mcap file at this size (0: never; minimum 1024)",
+    )
+    group.add_argument(
+        "--max-bag-duration",
+        type=float,
+        metavar="S",
+        help="split into a new .mcap file every S s of sim time (0: never)",
+    )
+    group.add_argument(
+        "--compression",
+        choices=("none", "lz4", "zstd"),
+        help="MCAP chunk compression (default none, as ros2 bag record's MCAP storage)",
+    )
+
+
+def record_parameters(args: argparse.Namespace) -> dict[str, Any]:
+    """The recorder's parameters of the recording options (none given: {}).
+
+    Raises:
+        CliError: an option without ``--record``, or a size or duration out of range.
+    """
+    values: dict[str, Any] = {}
+    for option, name in (("topics", "topics"), ("exclude_topics", "exclude_topics")):
+        if getattr(args, option, None):
+            values[name] = [str(t) for t in getattr(args, option)]
+    for option, name in (("regex", "regex"), ("exclude_regex", "exclude_regex")):
+        if getattr(args, option, None) is not None:
+            values[name] = str(getattr(args, option))
+    size = getattr(args, "max_bag_size", None)
+    if size is not None:
+        if size != 0 and not 1024 <= size < 1 << 62:
+            raise CliError(f"--max-bag-size {size}: 0 (no split) or at least 1024 bytes")
+        values["max_bag_size_bytes"] = int(size)
+    duration = getattr(args, "max_bag_duration", None)
+    if duration is not None:
+        if not (math.isfinite(duration) and 0.0 <= duration < 1e9):
+            raise CliError(f"--max-bag-duration {duration!r}: 0 (no split) or seconds > 0")
+        values["max_bag_duration_s"] = float(duration)
+    if getattr(args, "compression", None) is not None:
+        values["compression"] = str(args.compression)
+    if values and not args.record:
+        raise CliError("the recording options (--topics, --max-bag-size, ...) need --record DIR")
+    return values
 
 
 def _foxglove(args: argparse.Namespace) -> bool:
@@ -222,10 +288,12 @@ def build_graph(
     Parameters come in this order, the later winning: the scenario, seed and the graph's
     own defaults (the simulator waits for the estimator's, recorder's and wind node's
     subscriptions to its topics; the estimator writes its result where the command reads it), then
-    ``--params FILE``, then the flags ``--real-time-factor``, ``--duration``, ``--record``.
+    ``--params FILE``, then the flags ``--real-time-factor``, ``--duration``, ``--record``
+    and its recording options.
     """
     from vbi_ros.launcher import NodeSpec, load_description
 
+    recording = record_parameters(args)
     common: dict[str, Any] = {"scenario": _scenario_source(args)}
     if args.seed is not None:
         common["seed"] = int(args.seed)
@@ -289,6 +357,7 @@ def build_graph(
                 extra["duration_s"] = float(args.duration)
         elif spec.executable == "recorder_node" and args.record:
             extra["output"] = str(Path(args.record).resolve())
+            extra.update(recording)
         elif (
             spec.executable == "foxglove_node" and getattr(args, "foxglove_port", None) is not None
         ):

@@ -2,10 +2,18 @@
 
 Every ``discovery_period_s`` (wall time) it lists the graph's topics and subscribes, raw
 (serialized CDR, nothing decoded), to each new one that has a publisher and matches the
-filter (``topics``: exact names; ``regex``; minus ``exclude_regex``), with the publishers'
-QoS: reliable only if every publisher is, transient local only if every publisher is (so
-latched data such as ``/bridge/modes`` arrives), keep-last ``queue_depth``; the offered QoS
-recorded for a topic are those of its registration (a publisher that joins later is not
+filter, as ``ros2 bag record`` filters: ``topics`` (exact names) and ``regex`` select (both
+empty: every topic), then ``exclude_topics`` (exact names) and ``exclude_regex`` remove
+(default: ``/rosout`` and ``/parameter_events``). The filter applies to the recorder's own
+``/tf_static`` too (recorded when it passes); ``/clock`` is recorded when it passes, and the
+log times are sim time either way (the node's clock follows ``/clock`` whether or not it is
+recorded). The recording is split into ``<bag>_0.mcap``, ``<bag>_1.mcap``, ... by
+``max_bag_size_bytes`` and ``max_bag_duration_s`` (log time, so sim time; 0: no split), and
+its chunks are compressed with ``compression`` (``none``, ``lz4``, ``zstd``); see
+:mod:`vbi_ros.bag.writer`. It subscribes with the publishers' QoS: reliable only if every
+publisher is, transient local only if every publisher is (so latched data such as
+``/bridge/modes`` arrives), keep-last ``queue_depth``; the offered QoS recorded for a topic
+are those of its registration (a publisher that joins later is not
 added: metadata.yaml and the MCAP channel keep one list, as rosbag2's do). Each message is
 logged at its receive time under the graph's clock (``use_sim_time``: sim time). With the
 first message it writes ``/tf_static`` (``base_link`` -> ``imu_link``, ``gnss_link``,
@@ -49,7 +57,7 @@ from vbi_ros import names
 from vbi_ros.bag import qos as bag_qos
 from vbi_ros.bag.errors import BagError, BagWriteError
 from vbi_ros.bag.frames import TF_STATIC_TYPE, sensor_transforms, tf_static_cdr
-from vbi_ros.bag.writer import BagWriter
+from vbi_ros.bag.writer import COMPRESSIONS, MIN_SPLIT_SIZE_BYTES, BagWriter
 from vbi_ros.nodes.runner import NodeFailure, queued, run_node, taken, use_sim_time
 from vbi_ros.parameters import ParameterError, declare_scenario
 
@@ -130,6 +138,11 @@ class RecorderNode(Node):
             self._declare("topics", Parameter.Type.STRING_ARRAY, "exact topic names (empty: all)")
         )
         self.regex = self._compile("regex", "")
+        self.exclude_topics = set(
+            self._declare(
+                "exclude_topics", Parameter.Type.STRING_ARRAY, "exact topic names not recorded"
+            )
+        )
         self.exclude = self._compile("exclude_regex", DEFAULT_EXCLUDE)
         self.queue_depth = self._declare(
             "queue_depth", 10000, "subscription history depth (messages)", integer=(1, 100000)
@@ -155,7 +168,21 @@ class RecorderNode(Node):
             "MCAP chunk size (uncompressed) [bytes]",
             integer=(1024, 1 << 30),
         )
-        compression = self._declare("compression", "zstd", "chunk compression: zstd, lz4, none")
+        compression = self._declare(
+            "compression", "none", f"MCAP chunk compression: {', '.join(COMPRESSIONS)}"
+        )
+        max_size = self._declare(
+            "max_bag_size_bytes",
+            0,
+            f"split at this file size (0: never; else >= {MIN_SPLIT_SIZE_BYTES}) [bytes]",
+            integer=(0, 1 << 62),
+        )
+        max_duration = self._declare(
+            "max_bag_duration_s",
+            0.0,
+            "split when a file spans more than this, log time (0: never) [s]",
+            floating=(0.0, 1e9),
+        )
         self.single_publisher = set(
             self._declare(
                 "single_publisher_topics",
@@ -172,6 +199,8 @@ class RecorderNode(Node):
             Path(output or default_output()),
             chunk_size_bytes=chunk,
             compression=compression,
+            max_bag_size_bytes=max_size,
+            max_bag_duration_s=max_duration,
             custom_data={"scenario": scenario.name, "seed": str(scenario.seed)},
         )
         self.ignored: set[str] = set()
@@ -179,7 +208,8 @@ class RecorderNode(Node):
         #: Per topic, the publishers seen: GID (hex) -> node name.
         self.publishers_by_topic: dict[str, dict[str, str]] = {}
         self.mixed: set[str] = set()
-        self._tf_written = False
+        #: The recorder's own /tf_static is still to be written (if the filter takes it).
+        self._tf_pending = self._selected(names.TF_STATIC)
         self._last_status_count = -1
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._steady = steady
@@ -220,14 +250,19 @@ class RecorderNode(Node):
         except re.error as exc:
             raise ParameterError(f"parameter '{name}': bad regular expression ({exc})") from None
 
-    def _wanted(self, topic: str) -> bool:
-        if self.exclude is not None and self.exclude.search(topic):
+    def _selected(self, topic: str) -> bool:
+        """Whether the filter takes ``topic`` (rosbag2's: select, then exclude)."""
+        if topic in self.exclude_topics:
             return False
-        if topic == names.TF_STATIC:  # written by the recorder itself
+        if self.exclude is not None and self.exclude.search(topic):
             return False
         if not self.topic_list and self.regex is None:
             return True
         return topic in self.topic_list or bool(self.regex and self.regex.search(topic))
+
+    def _wanted(self, topic: str) -> bool:
+        # The graph's /tf_static is not subscribed to: the recorder writes its own.
+        return topic != names.TF_STATIC and self._selected(topic)
 
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
@@ -302,7 +337,7 @@ class RecorderNode(Node):
 
     def _on_message(self, topic: str, data: bytes) -> None:
         now_ns = self.get_clock().now().nanoseconds
-        if not self._tf_written:
+        if self._tf_pending:
             self._write_tf_static(now_ns)
         # Take what else has queued up on this topic in the same callback (a graph at factor 0
         # sends bursts): one executor round per burst instead of one per message. They are
@@ -324,14 +359,14 @@ class RecorderNode(Node):
         now_ns = self.get_clock().now().nanoseconds
         for topic, subscription in self.subscriptions_by_topic.items():
             for message in taken(subscription, 1_000_000):
-                if not self._tf_written:
+                if self._tf_pending:
                     self._write_tf_static(now_ns)
                 self._write(topic, now_ns, message)
 
     def _write_tf_static(self, t_ns: int) -> None:
         latched = bag_qos.QosProfile(depth=1, durability="transient_local")
         self.writer.add_topic(names.TF_STATIC, TF_STATIC_TYPE, offered_qos=[latched])
-        self._tf_written = True
+        self._tf_pending = False
         self._write(names.TF_STATIC, t_ns, tf_static_cdr(self.transforms, t_ns))
 
     def _flush(self) -> None:
@@ -361,7 +396,7 @@ class RecorderNode(Node):
         per_topic = ", ".join(f"{t.name} {t.count}" for t in self.writer.topics.values())
         sys.stderr.write(
             f"recorder: closed {self.writer.path} with {self.writer.message_count} messages"
-            f" ({per_topic})\n"
+            f" in {len(self.writer.files)} file(s) ({per_topic})\n"
         )
         sys.stderr.flush()
 
