@@ -16,7 +16,7 @@ from vbi_ros import names
 from vbi_ros.bag import BagReader, reindex
 from vbi_ros.bag.writer import METADATA_FILE
 
-from tests.ros.conftest import Watched
+from tests.ros.conftest import Watched, mcap_counts, reader_counts, rosbags_counts
 
 pytestmark = pytest.mark.ros
 
@@ -117,3 +117,30 @@ def test_a_killed_recorder_leaves_a_bag_that_reindex_recovers(
     # The status line came after a flush that held every message.
     assert result.counts == EXPECTED
     assert_readable_everywhere(result.output, EXPECTED)
+
+
+@pytest.mark.slow  # about 15 s: the graph's start-up, then 3 s of sim time
+def test_launch_records_a_split_compressed_filtered_bag(
+    spawn: Callable[[list[str]], Watched], tmp_path: Path
+) -> None:
+    """``vbi launch --record`` with rosbag2's split, compression and exclude options: every
+    reader counts the same messages per topic on the split bag, without the excluded ones."""
+    bag = tmp_path / "live"
+    excluded = [names.WIND_FIELD_CLOUD, names.TF_STATIC]
+    launch = spawn(
+        [
+            *("-m", "vbi_ros.cli.main", "launch", "--preset", "yang2004"),
+            *("--real-time-factor", "0", "--duration", "3", "--nodes", "wind,simulator"),
+            *("--record", str(bag), "--max-bag-duration", "1", "--compression", "lz4"),
+            *("--exclude-topics", *excluded),
+        ]
+    )
+    launch.wait_for(lambda line: line.startswith("graph ended"), "the graph end")
+    assert launch.stop() == 0, "\n".join(launch.lines[-40:])
+    assert sorted(p.name for p in bag.glob("*.mcap")) == [f"live_{i}.mcap" for i in range(3)]
+    counts = reader_counts(bag)
+    assert counts == rosbags_counts(bag) == mcap_counts(bag)
+    assert counts[names.CLOCK] == counts[names.IMU] == 601  # 3 s at 200 Hz, both ends
+    assert not set(excluded) & set(counts)
+    reader = BagReader(bag)
+    assert reader.complete and reader.compression == "lz4" and not reader.warnings
