@@ -1,0 +1,202 @@
+"""Frames and the bridge in 3D in a fresh ``vbi launch --record`` bag (REP 105).
+
+``/tf`` holds ``map`` -> ``odom`` (the identity: a ground-truth simulator has no drift) and
+``odom`` -> ``base_link`` (the car's pose) at every odometry stamp and at the last IMU stamp;
+``/tf_static`` holds the sensor frames. The chain ``map`` -> ``imu_link`` is checked at every
+IMU stamp the way a tf2 buffer answers a lookup between two ``/tf`` stamps: the translation
+interpolated linearly and the rotation by slerp between the bracketing transforms (tf2's
+``BufferCore::lookupTransform``), then composed with the static ``base_link`` -> ``imu_link``.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from vbi_ros import names
+
+from sim_core import scenario as scenario_module
+from tests.conftest import run_to_end
+
+# One recorded graph (about 15 s of wall time, mostly its start-up) for the module.
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+DURATION_S = 2.0
+IMU_RATE_HZ = 200.0
+#: Decoded messages per topic: (log time, message) in log-time order.
+Messages = dict[str, list[tuple[int, Any]]]
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """A bag of ``DURATION_S`` of the KPH graph, recorded as fast as possible."""
+    import os
+
+    from domain_coordinator import domain_id
+
+    path = tmp_path_factory.mktemp("tf") / "run"
+    with domain_id() as domain:
+        env = dict(os.environ)
+        env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+        env.pop("ROS_STATIC_PEERS", None)
+        status, out, err = run_to_end(
+            [
+                "-m",
+                "vbi_ros.cli.main",
+                "launch",
+                "--preset",
+                "kph",
+                "--nodes",
+                "wind,simulator,recorder",
+                "--real-time-factor",
+                "0",
+                "--duration",
+                str(DURATION_S),
+                "--record",
+                str(path),
+                "--json",
+            ],
+            env,
+            timeout_s=300.0,
+        )
+    assert status == 0, err[-3000:]
+    assert json.loads(out)["bag_complete"] is True
+    yield path
+
+
+@pytest.fixture(scope="module")
+def messages(bag: Path) -> Messages:
+    """Every message of the bag, decoded from its MCAP schema text (as Foxglove decodes):
+    per topic, (log time, message) in log-time order."""
+    out: Messages = {}
+    for mcap in sorted(bag.glob("*.mcap")):
+        with mcap.open("rb") as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            for _schema, channel, message, msg in reader.iter_decoded_messages(
+                log_time_order=True
+            ):
+                out.setdefault(channel.topic, []).append((message.log_time, msg))
+    return out
+
+
+def stamp_ns(header: object) -> int:
+    stamp = header.stamp  # type: ignore[attr-defined]
+    return int(stamp.sec) * 10**9 + int(stamp.nanosec)
+
+
+def quaternion(q: object) -> np.ndarray:
+    return np.array([q.x, q.y, q.z, q.w])  # type: ignore[attr-defined]
+
+
+def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``v`` turned by the unit quaternion ``q`` (x, y, z, w)."""
+    u, w = q[:3], q[3]
+    return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
+
+
+def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
+    dot = float(np.dot(q0, q1))
+    if dot < 0.0:
+        q1, dot = -q1, -dot
+    if dot > 0.9995:
+        q = q0 + s * (q1 - q0)
+        return q / np.linalg.norm(q)
+    theta = np.arccos(dot)
+    return (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(theta)
+
+
+def test_every_message_decodes_and_the_frames_topics_are_there(messages: Messages) -> None:
+    for topic in (names.TF, names.TF_STATIC, names.BRIDGE_MARKERS, names.VEHICLE_ANEMOMETER):
+        assert messages.get(topic), topic
+    assert all(msg is not None for topic in messages.values() for _t, msg in topic)
+
+
+def test_tf_is_at_every_odometry_stamp_with_its_pose(messages: Messages) -> None:
+    odometry = {stamp_ns(m.header): m for _t, m in messages[names.ODOMETRY]}
+    tf = {}
+    for _t, m in messages[names.TF]:
+        parents = [(t.header.frame_id, t.child_frame_id) for t in m.transforms]
+        assert parents == [(names.MAP_FRAME, names.ODOM_FRAME), (names.ODOM_FRAME, "base_link")]
+        identity = m.transforms[0].transform
+        assert (identity.translation.x, identity.translation.y, identity.rotation.w) == (0, 0, 1)
+        tf[stamp_ns(m.transforms[1].header)] = m.transforms[1].transform
+    assert set(odometry) <= set(tf)
+    for t_ns, odom in odometry.items():
+        p, q = odom.pose.pose.position, odom.pose.pose.orientation
+        got = tf[t_ns]
+        assert (got.translation.x, got.translation.y, got.translation.z) == (p.x, p.y, p.z)
+        assert np.array_equal(quaternion(got.rotation), quaternion(q))
+
+
+def test_tf_static_has_every_sensor_frame_at_its_mount(messages: Messages) -> None:
+    (_t, static), *more = messages[names.TF_STATIC]
+    assert not more
+    offsets = {
+        (t.header.frame_id, t.child_frame_id): (
+            t.transform.translation.x,
+            t.transform.translation.y,
+            t.transform.translation.z,
+        )
+        for t in static.transforms
+    }
+    scenario = scenario_module.preset("kph")
+    imu, anemometer = scenario.imu, scenario.anemometer
+    assert offsets == {
+        (names.BASE_FRAME, names.IMU_FRAME): (imu.mount_x_m, imu.mount_y_m, imu.mount_z_m),
+        (names.BASE_FRAME, names.GNSS_FRAME): (0.0, 0.0, 0.0),
+        (names.BASE_FRAME, names.ANEMOMETER_FRAME): anemometer.mount_m,
+    }
+
+
+def test_tf_chains_map_to_imu_link_at_every_imu_stamp(messages: Messages) -> None:
+    imu_stamps = np.array([stamp_ns(m.header) for _t, m in messages[names.IMU]])
+    assert imu_stamps.size == round(DURATION_S * IMU_RATE_HZ) + 1
+    base = sorted(
+        (stamp_ns(m.transforms[1].header), m.transforms[1].transform)
+        for _t, m in messages[names.TF]
+    )
+    tf_stamps = np.array([t for t, _ in base])
+    static = next(
+        t.transform
+        for t in messages[names.TF_STATIC][0][1].transforms
+        if t.child_frame_id == names.IMU_FRAME
+    )
+    mount = np.array([static.translation.x, static.translation.y, static.translation.z])
+    car = scenario_module.preset("kph").test_car
+    for t_ns in imu_stamps:
+        # tf2: the pair of stamps around t (an exact stamp is its own pair), else no answer.
+        j = int(np.searchsorted(tf_stamps, t_ns))
+        assert j < tf_stamps.size, f"/tf ends before the IMU stamp {t_ns}"
+        i = j if tf_stamps[j] == t_ns else j - 1
+        assert i >= 0, f"/tf starts after the IMU stamp {t_ns}"
+        (t0, a), (t1, b) = base[i], base[j]
+        s = 0.0 if t1 == t0 else (t_ns - t0) / (t1 - t0)
+        p0 = np.array([a.translation.x, a.translation.y, a.translation.z])
+        p1 = np.array([b.translation.x, b.translation.y, b.translation.z])
+        q = slerp(quaternion(a.rotation), quaternion(b.rotation), s)
+        imu_in_map = p0 + s * (p1 - p0) + rotate(q, mount)
+        # The car drives at a constant speed along map x: the chain puts the IMU there.
+        expected_x = car.start_x_m + car.speed_mps * t_ns / 1e9 + mount[0]
+        assert abs(imu_in_map[0] - expected_x) < 1e-6, t_ns
+
+
+def test_bridge_markers_draw_the_model(messages: Messages) -> None:
+    _t, last = messages[names.BRIDGE_MARKERS][-1]
+    by_ns = {m.ns: m for m in last.markers}
+    assert {m.header.frame_id for m in last.markers} == {names.MAP_FRAME}
+    stayed = scenario_module.preset("kph").bridge.cable_stayed
+    assert by_ns["deck"].scale.x == pytest.approx(stayed.side_span_m + stayed.main_span_m)
+    assert len(by_ns["stays"].points) == 2 * 2 * stayed.cables_per_side
+    assert by_ns["pylon"].points  # the inverted Y, beam by beam
+    deflected = by_ns["deck_deflected"]
+    assert "x1000" in deflected.text
+    assert len(deflected.points) == len({round(p.x, 6) for p in deflected.points})
+    assert by_ns["traffic"].points  # the traffic lane is full on the deck from the start
+    # Published at 5 Hz of sim time (and once at start-up, before /clock).
+    assert len(messages[names.BRIDGE_MARKERS]) >= DURATION_S * 5.0
