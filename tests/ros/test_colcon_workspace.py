@@ -1,0 +1,87 @@
+"""ros2_pkgs/vbi_ros builds in a colcon workspace and runs from its install space.
+
+The venv stands in for the Jazzy underlay (its ROS wheels, and the vbi_interfaces that
+``make setup`` built into it: building that package under colcon too would add about a
+minute). colcon builds vbi_ros with ``--symlink-install`` into a temporary workspace; a
+bash that sources the generated ``install/setup.sh`` (and nothing of the repository) then
+runs the installed ``vbi`` on the installed launch file, ``vbi launch vbi_ros
+kph_graph.launch.yaml``, for a quarter of a second of sim time. The kernels run as plain
+Python (``NUMBA_DISABLE_JIT=1``): numba keys its cache by the source folder, so a new
+install path would compile them all again (about 45 s).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import REPO
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]  # about 20-30 s: a colcon build and a graph
+VENV_BIN = Path(sys.executable).parent
+
+
+def test_the_workspace_builds_and_the_graph_runs_from_the_install_space(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    env = {k: v for k, v in ros_env.items() if k not in ("AMENT_PREFIX_PATH", "PYTHONPATH")}
+    env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
+    env["PATH"] = f"{VENV_BIN}{os.pathsep}{env.get('PATH', '')}"
+    build = subprocess.run(
+        [
+            *(str(VENV_BIN / "colcon"), "--log-base", str(tmp_path / "log"), "build"),
+            *("--base-paths", str(REPO / "ros2_pkgs" / "vbi_ros"), "--symlink-install"),
+            *(
+                "--build-base",
+                str(tmp_path / "build"),
+                "--install-base",
+                str(tmp_path / "install"),
+            ),
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
+    install = tmp_path / "install"
+    share = install / "vbi_ros" / "share" / "vbi_ros"
+    assert (share / "launch" / "kph_graph.launch.yaml").is_file()
+    assert (share / "dds" / "fastdds_local.xml").is_file()
+    assert (install / "vbi_ros" / "lib" / "vbi_ros" / "simulator_node").is_file()
+    where = (
+        "import sim_core, vbi_ros; from vbi_ros.launcher import find_launch_file; "
+        "print(sim_core.__file__, vbi_ros.__file__, find_launch_file('vbi_ros', "
+        "'kph_graph.launch.yaml'))"
+    )
+    script = (
+        f'. {install}/setup.sh && {sys.executable} -c "{where}" && '
+        f"{install}/vbi_ros/lib/vbi_ros/vbi launch vbi_ros kph_graph.launch.yaml "
+        "--real-time-factor 0 --duration 0.25 --json"
+    )
+    run = subprocess.run(
+        ["bash", "-c", script],
+        cwd=tmp_path,
+        env={**env, "NUMBA_DISABLE_JIT": "1"},
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert run.returncode == 0, run.stderr[-3000:]
+    first, summary = run.stdout.split("\n", 1)
+    # The packages and the launch file come from the workspace, not from the repository.
+    sim_core, vbi_ros, launch_file = first.split()
+    assert all(Path(p).is_relative_to(tmp_path) for p in (sim_core, vbi_ros, launch_file))
+    assert Path(launch_file) == share / "launch" / "kph_graph.launch.yaml"
+    result = json.loads(summary)
+    assert result["reason"] == "simulator finished"
+    assert result["exit_codes"] == {"wind": 0, "simulator": 0, "estimator": 0}
+    assert "crossing done: 51 IMU samples" in run.stderr
