@@ -1,19 +1,30 @@
 """Start a node graph as one process per node, supervise it, and stop it cleanly.
 
-The launch description mirrors ``launch_ros`` (its YAML front end)::
+The launch description is ``launch_ros``'s YAML front end (Jazzy), the part of it that these
+nodes need::
 
     launch:
-      - node:
-          pkg: vbi_ros
-          exec: simulator_node
-          name: simulator
-          namespace: ""
-          on_exit: shutdown          # the run ends when this node ends (exit 0 = success)
-          param:
-            - {name: duration_s, value: 60.0}
-            - {from: params.yaml}    # a ROS parameter file (node: ros__parameters: ...)
-          remap:
-            - {from: /vehicle/imu/data_raw, to: /car/imu}
+      - arg: {name: rate, default: "200.0", description: IMU rate [Hz]}   # rate:=100
+      - group:
+          - push_ros_namespace: {namespace: car}   # the nodes below: /car/...
+          - node:
+              pkg: vbi_ros
+              exec: simulator_node
+              name: simulator
+              on_exit: shutdown      # the run ends when this node ends (exit 0 = success)
+              output: screen         # or log (stdout to launch.log) or both
+              respawn: false         # true: start it again (respawn_delay, _max_retries)
+              param:
+                - {name: imu_rate_hz, value: $(var rate)}
+                - {name: sensor, param: [{name: seed, value: 3}]}   # sensor.seed
+                - {from: params.yaml}    # a ROS parameter file (node: ros__parameters:)
+              remap:
+                - {from: /vehicle/imu/data_raw, to: /car/imu}
+
+Also ``let``, ``if``/``unless``, ``env``, ``ros_args`` and the substitutions ``$(var)``,
+``$(env)``, ``$(dirname)``, ``$(filename)``, ``$(find-pkg-share)``, with launch's scoping
+(:class:`_DescriptionReader`); anything else is refused in one line naming the key
+(docs/ros.md lists the keys).
 
 Each node runs as ``python -m <module> --ros-args ...`` of this interpreter. Its output is
 prefixed with its name. The graph stops (SIGINT, then SIGTERM, then SIGKILL, each after a grace
