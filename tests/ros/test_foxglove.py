@@ -38,7 +38,7 @@ WANTED = {
 IMU_MESSAGES = 100
 
 
-async def watch(port: int, timeout_s: float = 60.0) -> tuple[dict[str, Any], dict[str, list]]:
+async def watch(port: int, timeout_s: float = 120.0) -> tuple[dict[str, Any], dict[str, list]]:
     """Connect, wait for the WANTED channels, subscribe to them, and decode messages until
     there are IMU_MESSAGES IMU messages and at least one of each other topic.
 

@@ -7,11 +7,12 @@ each new one that has a publisher (minus ``exclude_regex``) as a channel of CDR 
 the full ``ros2msg`` schema that rosbag2 and the recorder write
 (:func:`vbi_ros.bag.definitions.message_definition`), so that Foxglove decodes them as it
 decodes a bag. Messages are relayed raw (the publisher's CDR bytes, nothing decoded), logged at
-their receive time under the graph's clock (``use_sim_time``).
+their receive time under the graph's clock (``use_sim_time``, set while something is relayed).
 
-Cost: nothing is subscribed in ROS until a Foxglove client subscribes to a channel; when its
-last client unsubscribes (or disconnects), the ROS subscription goes. So with no viewer the node
-only lists topics twice a second. A viewer never slows the graph nor takes samples from the
+Cost: nothing is subscribed in ROS until a Foxglove client subscribes to a channel (not even
+``/clock``: the node takes the graph's clock only then); when its last client unsubscribes (or
+disconnects), the ROS subscription goes. So with no viewer the node only lists topics twice a
+second. A viewer never slows the graph nor takes samples from the
 recorder: streams are subscribed best effort, keep last ``queue_depth`` (a reliable publisher
 serves a best-effort subscriber without waiting for it, and DDS drops what a slow subscriber
 has not taken), latched topics (``/tf_static``, ``/bridge/markers``, ``/bridge/modes``) reliable
@@ -32,6 +33,7 @@ from foxglove.websocket import ServerListener
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 
@@ -101,7 +103,6 @@ class FoxgloveNode(Node):
 
     def __init__(self) -> None:
         super().__init__("foxglove")
-        use_sim_time(self)
         host = self._declare_string("host", "127.0.0.1", "address the server binds to")
         port = declare_ranged(
             self, "port", DEFAULT_PORT, "WebSocket port (0: a free one, logged)", 0, 65535
@@ -150,6 +151,7 @@ class FoxgloveNode(Node):
         self.types: dict[str, str] = {}
         self.relays: dict[str, Subscription] = {}
         self.ignored: set[str] = set()
+        self._sim_time = False
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery_s, self._discover, clock=steady)
         self.create_timer(_FOLLOW_S, self._follow, clock=steady)
@@ -202,6 +204,14 @@ class FoxgloveNode(Node):
         wanted = self.listener.wanted() & set(self.channels)
         for topic in sorted(set(self.relays) - wanted):
             self.destroy_subscription(self.relays.pop(topic))
+        if wanted and not self._sim_time:
+            # The graph's clock only while something is relayed: its /clock subscription
+            # alone takes every tick (hundreds per wall second as fast as possible).
+            use_sim_time(self)
+            self._sim_time = True
+        elif not wanted and self._sim_time:
+            self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, False)])
+            self._sim_time = False
         for topic in sorted(wanted - set(self.relays)):
             infos = self.get_publishers_info_by_topic(topic)
             self.relays[topic] = self.create_subscription(
