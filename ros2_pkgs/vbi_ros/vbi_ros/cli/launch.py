@@ -140,8 +140,9 @@ def _node_list(args: argparse.Namespace) -> list[str]:
         nodes.append("estimator_vertical")
     if "recorder" in nodes and not args.record:
         raise CliError("the recorder needs --record DIR")
-    # The recorder starts first and stops last.
-    return sorted(nodes, key=lambda n: n != "recorder")
+    # The recorder starts first and stops last; the foxglove node next, so that its start-up
+    # is over before the simulator steps.
+    return sorted(nodes, key=lambda n: (n != "recorder", n != "foxglove"))
 
 
 def add_record_arguments(parser: argparse.ArgumentParser) -> None:
