@@ -29,7 +29,12 @@ Two methods (``method``):
   axle's deck acceleration from the car's bounce and pitch rows, with the road profile
   cancelled by the two axles (``cancel_roughness``; the car's speed is the least-squares
   slope of its stations over the pass, :mod:`~sim_core.identify.vertical_contact`). The
-  estimator then needs the car's model (:meth:`OnlineEstimator.for_scenario`). Peaks carry
+  estimator then needs the car's model (:meth:`OnlineEstimator.for_scenario`). On the
+  lateral channel with ``wind_compensation``, the car's response to the wind on its own body
+  is taken out too, from the roof anemometer's readings (:meth:`OnlineEstimator.add_anemometer`;
+  :mod:`~sim_core.identify.wind_compensation`: side-force coefficients fitted per pass, no
+  aerodynamic data of the car assumed); a pass without anemometer readings is analysed
+  without it (``Estimate.wind_compensated`` says which). Peaks carry
   the confidence of :mod:`~sim_core.identify.confidence` (SNR over a statistical threshold,
   prominence, support and spread across windows): *confirmed* or *tentative*.
 * ``"window"``: one Hann-windowed record of at most ``window_s`` (the paper's single FFT of
@@ -66,9 +71,13 @@ from sim_core.identify.vertical_contact import (
     VerticalRecoveryConfig,
     recover_vertical_contact,
 )
+from sim_core.identify.wind_compensation import compensate_wind, side_force_regressors
 
 NS_PER_S = 1_000_000_000
 CHANNEL_AXIS = {"lateral": 1, "vertical": 2}
+#: How far (sim time) the IMU may run ahead of the last anemometer reading before the
+#: estimator stops holding IMU samples back for the wind record, ns.
+WIND_WAIT_NS = 2 * NS_PER_S
 #: Window of one periodogram for the vertical channel (``EstimatorConfig.vertical``), s.
 VERTICAL_SEGMENT_S = 24.0
 
@@ -121,6 +130,11 @@ class EstimatorConfig(ConfigBase):
         doc="vertical channel with remove_vehicle: cancel the road profile with the two "
         "axles (the car's speed from the odometry)",
     )
+    wind_compensation: bool = param(
+        True,
+        doc="lateral channel with remove_vehicle: take out the car's response to the wind on "
+        "its body, from the roof anemometer (side-force coefficients fitted per pass)",
+    )
 
     def check(self) -> None:
         if self.band_high_hz <= self.band_low_hz:
@@ -138,6 +152,11 @@ class EstimatorConfig(ConfigBase):
     def removes_vehicle(self) -> bool:
         """The contact-point response is analysed (method welch and remove_vehicle)."""
         return self.method == "welch" and self.remove_vehicle
+
+    @property
+    def compensates_wind(self) -> bool:
+        """The lateral contact response is wind-compensated when anemometer data come."""
+        return self.removes_vehicle and self.channel == "lateral" and self.wind_compensation
 
     @classmethod
     def vertical(cls, **overrides: Any) -> EstimatorConfig:
@@ -212,6 +231,8 @@ class Estimate:
         pass_index: 0-based count of crossings since the last reset.
         windows_combined, passes_combined: periodograms and crossings averaged (1 and 1
             for method window).
+        wind_compensated: the car's response to the wind on its body was taken out of the
+            current crossing's record (anemometer readings covered it).
     """
 
     window_start_ns: int
@@ -224,6 +245,7 @@ class Estimate:
     pass_index: int
     windows_combined: int = 1
     passes_combined: int = 1
+    wind_compensated: bool = False
 
 
 @dataclass
@@ -245,12 +267,16 @@ class OnlineEstimator:
         self,
         config: EstimatorConfig,
         vehicle: LateralContactModel | VerticalContactModel | None = None,
+        *,
+        mast_height_m: float = 0.0,
     ) -> None:
         """Args:
             config: the settings.
             vehicle: the test car's sway equation (lateral channel) or bounce and pitch
                 rows (vertical channel) and IMU mount, needed when ``config.removes_vehicle``
                 (see :meth:`for_scenario`).
+            mast_height_m: the anemometer head above the mass centre, m (for the wind
+                compensation: its sway from the body's roll is taken out).
 
         Raises:
             IdentifyError: the vehicle is needed but not given, or is not the channel's.
@@ -268,6 +294,7 @@ class OnlineEstimator:
             )
         self.config = config
         self.vehicle = vehicle if config.removes_vehicle else None
+        self.mast_height_m = float(mast_height_m)
         self._axis = CHANNEL_AXIS[config.channel]
         self._averaging = config.averaging()
         self.reset()
@@ -278,12 +305,19 @@ class OnlineEstimator:
         ``remove_vehicle``; the model is taken only when the config uses it)."""
         if not config.removes_vehicle:
             return cls(config, None)
-        return cls(config, CONTACT_MODEL[config.channel].from_scenario(scenario))
+        anemometer = getattr(scenario, "anemometer", None)
+        return cls(
+            config,
+            CONTACT_MODEL[config.channel].from_scenario(scenario),
+            mast_height_m=anemometer.mount_z_m if anemometer is not None else 0.0,
+        )
 
     def reset(self) -> None:
         """Forget all samples and estimates (also done on a jump back in time)."""
         self._pending: deque[tuple[int, float, tuple[float, float]]] = deque()
         self._odom: deque[tuple[int, float]] = deque()
+        self._wind: deque[tuple[int, tuple[float, float, float]]] = deque()
+        self._last_wind_ns: int | None = None
         self._pass = _Pass()
         self._on_bridge = False
         self._passes = 0
@@ -329,6 +363,57 @@ class OnlineEstimator:
         self._pending.append((t_ns, float(specific_force_mps2[self._axis]), gyro))
         return self._drain()
 
+    def add_anemometer(self, t_ns: int, relative_body_mps: NDArray[np.float64]) -> list[Estimate]:
+        """Add one roof-anemometer reading: the air velocity relative to the car (3,) body
+        FLU, m/s (``/vehicle/anemometer``); used only when the wind is compensated.
+
+        Once a reading has come, IMU samples are analysed only when the anemometer has
+        reached their stamp too (as with the odometry), so the estimates do not depend on
+        how the streams interleave; if the IMU runs :data:`WIND_WAIT_NS` ahead of the last
+        reading, the estimator stops waiting for it.
+        """
+        if not self.config.compensates_wind:
+            return []
+        if self._last_wind_ns is not None and t_ns <= self._last_wind_ns:
+            if t_ns < self._last_wind_ns:  # a looping replay: start the wind record again
+                self._wind.clear()
+            else:
+                return []
+        self._last_wind_ns = t_ns
+        r = relative_body_mps
+        self._wind.append((t_ns, (float(r[0]), float(r[1]), float(r[2]))))
+        out = self._drain()
+        if not self._on_bridge:
+            # Off the deck, only readings from the oldest IMU sample still to analyse on can
+            # be needed (the next crossing's record starts at one of them).
+            oldest = self._pending[0][0] if self._pending else self._last_imu_ns
+            while oldest is not None and len(self._wind) > 1 and self._wind[1][0] <= oldest:
+                self._wind.popleft()
+        return out
+
+    def _waiting_for_wind(self, t_ns: int) -> bool:
+        """IMU sample ``t_ns`` waits for the anemometer (see :meth:`add_anemometer`)."""
+        last = self._last_wind_ns
+        if last is None or t_ns <= last:
+            return False
+        return self._last_imu_ns is None or self._last_imu_ns - last < WIND_WAIT_NS
+
+    def _wind_record(self, t: NDArray[np.int64]) -> NDArray[np.float64] | None:
+        """The anemometer interpolated to the stamps ``t`` (K, 3), or None when its readings
+        do not cover them (to within one reading's spacing at either end)."""
+        while len(self._wind) > 1 and self._wind[1][0] <= t[0]:
+            self._wind.popleft()
+        if len(self._wind) < 4:
+            return None
+        stamps = np.fromiter((w[0] for w in self._wind), dtype=np.int64, count=len(self._wind))
+        spacing = int(np.median(np.diff(stamps)))
+        if stamps[0] > t[0] + spacing or stamps[-1] < t[-1] - spacing:
+            return None
+        values = np.array([w[1] for w in self._wind], dtype=np.float64)
+        tt = (t - t[0]).astype(np.float64)
+        ts = (stamps - t[0]).astype(np.float64)
+        return np.column_stack([np.interp(tt, ts, values[:, k]) for k in range(3)])
+
     def add_odometry(self, t_ns: int, x_m: float) -> list[Estimate]:
         """Add one odometry sample: the car's station along the deck axis (map x), m."""
         if self._last_odom_ns is not None and t_ns < self._last_odom_ns:
@@ -354,7 +439,7 @@ class OnlineEstimator:
         cfg = self.config
         while self._pending and self._last_odom_ns is not None:
             t_ns, value, gyro = self._pending[0]
-            if t_ns > self._last_odom_ns:
+            if t_ns > self._last_odom_ns or self._waiting_for_wind(t_ns):
                 break
             self._pending.popleft()
             x = self._station(t_ns)
@@ -429,16 +514,23 @@ class OnlineEstimator:
         x = np.asarray(self._pass.value, dtype=np.float64)
         spacing_s = float(np.median(np.diff(t))) / NS_PER_S
         rate_hz = 1.0 / spacing_s
+        compensated = False
         if self.vehicle is not None:
             vertical = isinstance(self.vehicle, VerticalContactModel)
+            gyro = np.asarray(self._pass.gyro, dtype=np.float64)
             x = contact_response(
                 x,
-                np.asarray(self._pass.gyro, dtype=np.float64),
+                gyro,
                 rate_hz,
                 self.vehicle,
                 speed_mps=self._speed_mps(t) if vertical else None,
                 cancel_roughness=cfg.cancel_roughness,
             )
+            wind = self._wind_record(t) if cfg.compensates_wind else None
+            if wind is not None and isinstance(self.vehicle, LateralContactModel):
+                regressors = side_force_regressors(wind, gyro[:, 0], self.mast_height_m)
+                x = compensate_wind(x, regressors, rate_hz, self.vehicle).acceleration_mps2
+                compensated = True
         averaging = self._averaging
         if averaging.band_high_hz > 0.5 * rate_hz:
             averaging = averaging.replace(band_high_hz=0.5 * rate_hz)
@@ -480,6 +572,7 @@ class OnlineEstimator:
             pass_index=self._passes,
             windows_combined=combined.n_windows,
             passes_combined=combined.n_passes,
+            wind_compensated=compensated,
         )
 
     def _speed_mps(self, t: NDArray[np.int64]) -> float | None:

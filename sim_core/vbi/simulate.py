@@ -617,15 +617,19 @@ def spectral_summary(
     lateral_band_hz: tuple[float, float] = (0.3, 2.0),
     vertical_band_hz: tuple[float, float] = (0.1, 5.0),
     count: int = 2,
+    match_fraction: float = 0.05,
 ) -> dict[str, Any]:
     """Identified peaks of the on-bridge acceleration spectra against the model's modes.
 
     For each channel, the ``count`` largest peaks in the band (Hann window, 4x padding,
     log-parabolic refinement) of the test car's acceleration while its mass centre is on
     the deck on its first pass (one crossing, as in the paper; several passes are
-    combined by ``sim_core.identify.averaging``); each peak is paired with the nearest model
+    combined by ``sim_core.identify.averaging``); a peak is paired with the nearest model
     frequency of the matching kind ("lateral" for the lateral channel, "vertical" for the
-    vertical one, any kind when the model has no kinds), with the relative error.
+    vertical one, any kind when the model has no kinds), with the relative error, only when
+    that mode lies within ``match_fraction`` of it (the 5 % of the estimator's benchmark);
+    otherwise ``model_hz`` and ``relative_error`` are None: a raw spectrum's peak far from
+    every mode is the car's or the wind's, not a badly identified mode.
     """
     mask = result.on_bridge & (result.pass_index == 0)
     if mask.sum() < 16:
@@ -655,12 +659,14 @@ def spectral_summary(
         rows = []
         for peak in peaks:
             nearest = float(candidates[np.argmin(np.abs(candidates - peak.frequency_hz))])
+            error = (peak.frequency_hz - nearest) / nearest
+            matched = abs(error) <= match_fraction
             rows.append(
                 {
                     "frequency_hz": peak.frequency_hz,
                     "amplitude": peak.amplitude,
-                    "model_hz": nearest,
-                    "relative_error": (peak.frequency_hz - nearest) / nearest,
+                    "model_hz": nearest if matched else None,
+                    "relative_error": error if matched else None,
                 }
             )
         out[name] = {
@@ -705,10 +711,18 @@ def estimate_crossing(
 def feed_crossing(estimator: Any, result: CrossingResult, *, odometry_every: int = 4) -> list[Any]:
     """Feed a simulated record to an :class:`~sim_core.identify.tracker.OnlineEstimator` as
     the ROS graph feeds the node (see :func:`estimate_crossing`); returns its estimates and
-    leaves the estimator with what it kept (e.g. ``pass_spectra``)."""
+    leaves the estimator with what it kept (e.g. ``pass_spectra``). The anemometer's
+    readings go in at their own instants, each before the IMU sample of the same stamp (as
+    the simulator node publishes them)."""
     t_ns = np.round(result.t_s * 1e9).astype(np.int64)
+    wind_ns = np.round(result.anemometer_t_s * 1e9).astype(np.int64)
+    wind = result.anemometer_mps
     out: list[Any] = []
+    j = 0
     for i in range(t_ns.size):
+        while j < wind_ns.size and wind_ns[j] <= t_ns[i]:
+            out += estimator.add_anemometer(int(wind_ns[j]), wind[j])
+            j += 1
         out += estimator.add_imu(
             int(t_ns[i]), result.imu_specific_force_mps2[i], result.imu_angular_velocity_rps[i]
         )

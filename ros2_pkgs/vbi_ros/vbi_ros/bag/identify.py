@@ -5,15 +5,18 @@ log-time order to :class:`sim_core.identify.tracker.OnlineEstimator`, exactly as
 estimator node feeds it (stamp, specific force and angular velocity through
 :mod:`vbi_ros.conversions`); the
 tracker does not depend on the interleaving of the two streams, so the estimates equal the
-node's on a replay of the same bag. When the bag holds ``/bridge/modes`` (the model's
-ground truth), each peak of the result is compared with the nearest mode of the channel's
-kind.
+node's on a replay of the same bag. The roof anemometer's ``/vehicle/anemometer``, when the
+bag holds it, is fed too (the wind compensation of the lateral channel); a bag without it is
+analysed without. When the bag holds ``/bridge/modes`` (the model's ground truth), the
+result's peaks can be matched to the modes (:func:`vbi_ros.results.classify_against_modes`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from sim_core.identify.averaging import AveragedSpectrum
 from sim_core.identify.tracker import Estimate, EstimatorConfig, OnlineEstimator
@@ -32,6 +35,7 @@ class IdentifyResult:
     estimates: list[Estimate] = field(default_factory=list)
     imu_samples: int = 0
     odometry_samples: int = 0
+    anemometer_samples: int = 0
     passes: int = 0
     resets: int = 0
     modes: list[dict[str, Any]] = field(default_factory=list)
@@ -54,6 +58,7 @@ def identify(
     imu_topic: str = names.IMU,
     odometry_topic: str = names.ODOMETRY,
     modes_topic: str = names.BRIDGE_MODES,
+    anemometer_topic: str = names.VEHICLE_ANEMOMETER,
     scenario: Any | None = None,
 ) -> IdentifyResult:
     """Run the online estimator over the bag's IMU and odometry.
@@ -80,6 +85,8 @@ def identify(
     wanted = [imu_topic, odometry_topic]
     if modes_topic in reader.topics:
         wanted.append(modes_topic)
+    if config.compensates_wind and anemometer_topic in reader.topics:
+        wanted.append(anemometer_topic)
     for raw in reader.messages(topics=wanted):
         msg = decode(raw)
         if raw.topic == imu_topic:
@@ -90,6 +97,11 @@ def identify(
             t_ns = conversions.time_to_ns(msg.header.stamp)
             result.estimates += estimator.add_odometry(t_ns, msg.pose.pose.position.x)
             result.odometry_samples += 1
+        elif raw.topic == anemometer_topic:
+            t_ns = conversions.time_to_ns(msg.header.stamp)
+            v = msg.vector
+            result.estimates += estimator.add_anemometer(t_ns, np.array([v.x, v.y, v.z]))
+            result.anemometer_samples += 1
         else:
             result.model = str(msg.model)
             result.modes = modes_dicts(msg)

@@ -6,7 +6,10 @@ every hop of :class:`sim_core.identify.tracker.OnlineEstimator`,
 (Spectrum, reliable) and ``/diagnostics``. The estimator's settings are its parameters (the
 fields of ``EstimatorConfig``); by default the deck extent comes from the scenario, and so
 does the test car's model that the default method needs to remove the car's own response
-(``OnlineEstimator.for_scenario``; the IMU's gyro is used with it). With ``channel:=vertical``
+(``OnlineEstimator.for_scenario``; the IMU's gyro is used with it). On the lateral channel it
+also subscribes ``/vehicle/anemometer`` (reliable) and takes the car's response to the wind on
+its body out (``wind_compensation``, :mod:`sim_core.identify.wind_compensation`); without
+that topic it analyses without it. With ``channel:=vertical``
 the other parameters default to ``EstimatorConfig.vertical()`` (band, windows) and the node
 publishes ``/estimator/vertical_frequencies`` and ``/estimator/vertical_spectrum`` instead, so
 that a lateral and a vertical estimator can run side by side (``vbi launch --vertical``).
@@ -22,7 +25,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
@@ -49,7 +54,9 @@ def method_name(config: EstimatorConfig) -> str:
     removed (the contact-point response)."""
     if config.method == "window":
         return METHOD
-    return "welch-" + ("contact-point-" if config.removes_vehicle else "") + METHOD
+    removed = "contact-point-" if config.removes_vehicle else ""
+    wind = "wind-compensated-" if config.compensates_wind else ""
+    return "welch-" + removed + wind + METHOD
 
 
 #: Most queued messages of one stream taken in one callback (``runner.queued``).
@@ -151,6 +158,10 @@ class EstimatorNode(Node):
         self.odometry_sub = self.create_subscription(
             Odometry, names.ODOMETRY, self._on_odometry, qos.SENSOR_LOSSLESS
         )
+        if self.config.compensates_wind:
+            self.anemometer_sub = self.create_subscription(
+                Vector3Stamped, names.VEHICLE_ANEMOMETER, self._on_anemometer, qos.SENSOR_LOSSLESS
+            )
         self.create_subscription(ModalFrequencies, names.BRIDGE_MODES, self._on_modes, qos.LATCHED)
         self._resets_seen = 0
 
@@ -175,6 +186,12 @@ class EstimatorNode(Node):
         for sample in queued(self.imu_sub, msg, _BURST):
             t_ns, force, rate = conversions.imu_arrays(sample)
             self._publish(self.estimator.add_imu(t_ns, force, rate))
+
+    def _on_anemometer(self, msg: Vector3Stamped) -> None:
+        for sample in queued(self.anemometer_sub, msg, _BURST):
+            t_ns = conversions.time_to_ns(sample.header.stamp)
+            v = sample.vector
+            self._publish(self.estimator.add_anemometer(t_ns, np.array([v.x, v.y, v.z])))
 
     def _on_odometry(self, msg: Odometry) -> None:
         for sample in queued(self.odometry_sub, msg, _BURST):

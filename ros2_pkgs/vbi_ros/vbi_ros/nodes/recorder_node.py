@@ -68,6 +68,7 @@ SINGLE_PUBLISHER_TOPICS = (
     names.IMU,
     names.ODOMETRY,
     names.GNSS_FIX,
+    names.VEHICLE_ANEMOMETER,
     names.BRIDGE_MODES,
     names.WIND_FIELD,
     names.WIND_FIELD_CLOUD,

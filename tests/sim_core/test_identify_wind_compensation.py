@@ -1,0 +1,157 @@
+"""The car's response to the wind on its body, taken out with the roof anemometer
+(sim_core.identify.wind_compensation) and in the online estimator."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.signal import welch
+
+from sim_core.identify.nominal_car import CarModelTolerance, estimator_scenario, perturbed_car
+from sim_core.identify.tracker import OnlineEstimator
+from sim_core.identify.vehicle_removal import LateralContactModel, recover_from_crossing
+from sim_core.identify.wind_compensation import (
+    compensate_wind,
+    filtered_regressors,
+    side_force_regressors,
+)
+from sim_core.scenario import from_dict, preset
+from sim_core.vbi.simulate import default_estimator_config, feed_crossing, run_crossing
+
+RATE_HZ = 200.0
+
+
+def test_the_side_force_regressors_follow_bakers_form_and_its_sign() -> None:
+    r = np.array([[-20.0, 20.0, 0.0], [-20.0, -20.0, 0.0], [-20.0, 10.0, 0.0]])
+    g = side_force_regressors(r)
+    assert g[:, 0] == pytest.approx([800.0, -800.0, 500.0])  # s U_r^2, s = sign(r_l)
+    yaw = np.arctan2(np.abs(r[:, 1]), -r[:, 0])
+    assert g[:, 1] == pytest.approx(g[:, 0] * (yaw - yaw.mean()))
+    # the head's sway from the body's roll is not wind: taken out with the gyro
+    rolled = side_force_regressors(r[:1] + np.array([0.0, 0.19, 0.0]), np.array([0.1]), 1.9)
+    assert rolled == pytest.approx(side_force_regressors(r[:1]))
+
+
+def test_a_known_load_is_fitted_and_removed_leaving_the_deck_tone() -> None:
+    rng = np.random.default_rng(3)
+    model = LateralContactModel.from_scenario(preset("kph"))
+    n = 6000
+    t = np.arange(n) / RATE_HZ
+    gusts = np.cumsum(rng.standard_normal((n, 3)), axis=0) * 0.05  # red, broadband
+    relative = np.column_stack([-20.0 + gusts[:, 0], 20.0 + gusts[:, 1], gusts[:, 2]])
+    g = side_force_regressors(relative)
+    h = filtered_regressors(g, RATE_HZ, model)
+    theta = np.array([1.6, 4.0])
+    deck = 2e-3 * np.sin(2 * np.pi * 1.15 * t)
+    measured = deck - h @ theta
+    out = compensate_wind(measured, g, RATE_HZ, model)
+    assert out.coefficients == pytest.approx(theta, rel=0.05)
+    middle = slice(n // 5, -n // 5)  # the recovery's end transients aside
+    assert np.std(out.acceleration_mps2[middle] - deck[middle]) < 0.1 * np.std(deck)
+    assert out.removed_fraction > 0.5
+
+
+def test_the_nominal_car_is_drawn_within_its_tolerance_per_seed() -> None:
+    car = preset("kph").test_car
+    tolerance = CarModelTolerance()
+    draws = [perturbed_car(car, np.random.default_rng(s), tolerance) for s in range(200)]
+    mass = np.array([d.mass_kg / car.mass_kg for d in draws])
+    k = np.array([d.lateral_stiffness_npm / car.lateral_stiffness_npm for d in draws])
+    c = np.array([d.lateral_damping_nspm / car.lateral_damping_nspm for d in draws])
+    assert np.all(np.abs(mass - 1) <= 0.05) and np.ptp(mass) > 0.08
+    assert np.all(np.abs(k - 1) <= 0.15) and np.ptp(k) > 0.25
+    assert np.all(np.abs(c - 1) <= 0.30) and np.ptp(c) > 0.5
+    assert draws[0].roll_inertia_kgm2 / car.roll_inertia_kgm2 == pytest.approx(mass[0])
+    scenario = preset("kph", seed=4)
+    believed = estimator_scenario(scenario, tolerance)
+    assert believed.test_car != scenario.test_car
+    assert believed == estimator_scenario(scenario, tolerance)  # seeded
+    assert estimator_scenario(scenario, None) is scenario
+
+
+@pytest.mark.slow
+def test_on_kph_the_compensation_takes_the_cars_wind_response_out() -> None:
+    """One crossing at 72 km/h in 20 m/s: with noise-free sensors the compensated contact
+    response follows the deck to a tenth of its rms in 0.3-2 Hz; with the instruments'
+    noise it comes closer to the deck than the uncompensated one (the accelerometer's
+    white noise is then what is left)."""
+    quiet = from_dict(
+        {
+            "seed": 1,
+            "imu": {
+                "accel_noise_density": 0.0,
+                "gyro_noise_density": 0.0,
+                "accel_bias_sigma_mps2": 0.0,
+                "gyro_bias_sigma_rps": 0.0,
+            },
+            "anemometer": {
+                "accuracy_rms_fraction": 0.0,
+                "misalignment_sigma_deg": 0.0,
+                "resolution_mps": 0.0,
+            },
+        }
+    )
+
+    def band_rms(x: np.ndarray, on: np.ndarray) -> float:
+        f, p = welch(x[on], fs=RATE_HZ, nperseg=1200)
+        keep = (f >= 0.3) & (f <= 2.0)
+        return float(np.sqrt(np.trapezoid(p[keep], f[keep])))
+
+    for scenario, limit in ((quiet, 0.1), (preset("kph", seed=1), None)):
+        result = run_crossing(scenario)
+        t = result.t_s
+        removed = recover_from_crossing(result, scenario).acceleration_mps2
+        wind = np.column_stack(
+            [np.interp(t, result.anemometer_t_s, result.anemometer_mps[:, k]) for k in range(3)]
+        )
+        g = side_force_regressors(
+            wind, result.imu_angular_velocity_rps[:, 0], scenario.anemometer.mount_z_m
+        )
+        model = LateralContactModel.from_scenario(scenario)
+        compensated = compensate_wind(removed, g, RATE_HZ, model).acceleration_mps2
+        deck = np.gradient(np.gradient(result.deck_lateral_m, t), t)
+        on = result.on_bridge
+        before = band_rms(removed - deck, on)
+        after = band_rms(compensated - deck, on)
+        assert after < 0.5 * before
+        if limit is not None:
+            assert after < limit * band_rms(deck, on)
+
+
+@pytest.mark.slow
+def test_the_estimator_waits_for_the_anemometer_so_the_interleaving_does_not_matter() -> None:
+    scenario = from_dict({"seed": 2})
+    result = run_crossing(scenario)
+    config = default_estimator_config(result, scenario)
+    believed = estimator_scenario(scenario, CarModelTolerance())
+    first = feed_crossing(OnlineEstimator.for_scenario(config, believed), result)
+
+    late = OnlineEstimator.for_scenario(config, believed)  # the wind a second behind
+    t_ns = np.round(result.t_s * 1e9).astype(np.int64)
+    wind_ns = np.round(result.anemometer_t_s * 1e9).astype(np.int64)
+    again, j = [], 0
+    for i in range(t_ns.size):
+        again += late.add_imu(
+            int(t_ns[i]), result.imu_specific_force_mps2[i], result.imu_angular_velocity_rps[i]
+        )
+        if i % 4 == 0:
+            again += late.add_odometry(int(t_ns[i]), float(result.x_m[i]))
+        while j < wind_ns.size and wind_ns[j] <= t_ns[i] - 1_000_000_000:
+            again += late.add_anemometer(int(wind_ns[j]), result.anemometer_mps[j])
+            j += 1
+    while j < wind_ns.size:
+        again += late.add_anemometer(int(wind_ns[j]), result.anemometer_mps[j])
+        j += 1
+    assert [e.peaks for e in again] == [e.peaks for e in first]
+    finals = [e for e in first if e.final]
+    assert finals and all(e.wind_compensated for e in finals)
+    calm = OnlineEstimator.for_scenario(config, believed)
+    t_only = [
+        e
+        for i in range(t_ns.size)
+        for e in calm.add_imu(
+            int(t_ns[i]), result.imu_specific_force_mps2[i], result.imu_angular_velocity_rps[i]
+        )
+        + (calm.add_odometry(int(t_ns[i]), float(result.x_m[i])) if i % 4 == 0 else [])
+    ]
+    assert [e for e in t_only if e.final] and not any(e.wind_compensated for e in t_only)
