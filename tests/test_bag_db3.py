@@ -68,7 +68,7 @@ def test_identify_finds_the_same_frequencies(
     mcap = run_json(capsys, "identify", str(SAMPLE))
     db3 = run_json(capsys, "identify", str(db3_sample))
     assert db3["result"] == mcap["result"]
-    assert db3["finals"] == mcap["finals"] and db3["errors"] == mcap["errors"]
+    assert db3["finals"] == mcap["finals"] and db3["identification"] == mcap["identification"]
     assert db3["truth"] == mcap["truth"]
 
 

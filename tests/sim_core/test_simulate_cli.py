@@ -18,6 +18,8 @@ KEYS = {
     "imu_specific_force_mps2",
     "imu_angular_velocity_rps",
     "pass_index",
+    "anemometer_t_s",
+    "anemometer_mps",
     "deck_lateral_m",
     "deck_vertical_m",
 }
@@ -41,7 +43,13 @@ def test_yang2004_writes_the_documented_npz_and_json(
     assert data["vertical"]["peaks"][0]["frequency_hz"] == pytest.approx(2.13, abs=0.05)
     assert data["lateral"]["peaks"] == []  # the sprung mass has no lateral DOF
     # 2.5 s on the deck, under the estimator's 10 s minimum; no sway DOF to remove.
-    assert data["estimator"] == {"method": "welch", "finals": [], "final": None, "errors": []}
+    assert data["estimator"] == {
+        "method": "welch",
+        "finals": [],
+        "final": None,
+        "wind_compensated": False,
+        "identification": {"identified": [], "unmatched": [], "tentative": []},
+    }
 
 
 def test_kph_short_run_starts_on_the_approach(
@@ -103,11 +111,18 @@ def test_kph_crossing_reports_the_estimator_with_the_car_removed(
     final = estimator["final"]
     assert final == estimator["finals"][-1] and len(estimator["finals"]) == 1
     assert final["passes_combined"] == 1 and final["windows_combined"] >= 3
-    assert len(estimator["errors"]) == len(final["peaks"]) >= 1
-    # Each peak is compared with the nearest lateral mode of the model (how close it comes
-    # on one seed is no claim: the estimator's accuracy is its Monte Carlo's, over seeds).
-    for row, peak in zip(estimator["errors"], final["peaks"], strict=True):
-        assert row["peak_hz"] == peak["frequency_hz"] and row["kind"] == "lateral"
+    identification = estimator["identification"]
+    claimed = identification["identified"] + identification["unmatched"]
+    assert len(claimed) + len(identification["tentative"]) == len(final["peaks"]) >= 1
+    confirmed = sorted(p["frequency_hz"] for p in final["peaks"] if p["confirmed"])
+    assert sorted(row["peak_hz"] for row in claimed) == confirmed
+    # An identified mode is a confirmed peak with a lateral mode within 5 %, and only it
+    # carries an error (how close it comes on one seed is no claim: the estimator's accuracy
+    # is its Monte Carlo's, over seeds); a tentative peak has none.
+    for row in identification["identified"]:
+        assert row["kind"] == "lateral" and row["mode_label"].startswith("L")
+        assert abs(row["error_percent"]) <= 5.0
         assert row["error_percent"] == pytest.approx(
             100.0 * (row["peak_hz"] - row["mode_hz"]) / row["mode_hz"]
         )
+    assert all(set(row) == {"peak_hz", "snr_db"} for row in identification["tentative"])

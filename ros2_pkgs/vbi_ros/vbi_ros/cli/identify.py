@@ -3,10 +3,16 @@
 The same code as the estimator node (:mod:`sim_core.identify.tracker`), with the same
 default settings (the scenario's deck from 0 to its length); ``--set KEY=VALUE`` overrides
 any field of ``EstimatorConfig`` (as the node's parameters do). JSON (``--json``):
-``{"bag", "channel", "config", "imu_samples", "odometry_samples", "estimates", "crossings",
-"result": {..., "peaks": [...]}, "finals": [...], "truth": {"model", "modes"} | null,
-"errors": [{"peak_hz", "mode_hz", "error_hz", "error_percent", ...}], "warnings"}``; the
-errors compare the result's peaks with the recorded ``/bridge/modes`` when the bag has it.
+``{"bag", "channel", "config", "imu_samples", "odometry_samples", "anemometer_samples",
+"estimates", "crossings", "result": {..., "peaks": [...]}, "finals": [...], "truth":
+{"model", "modes"} | null, "wind_compensated", "identification": {"identified",
+"unmatched", "tentative"}, "warnings"}``. ``identification`` splits the result's peaks
+against the recorded ``/bridge/modes`` (:func:`vbi_ros.results.classify_against_modes`):
+confirmed peaks with a mode of the channel's kind within 5 % are ``identified`` (the mode,
+its label, the error), confirmed ones without such a mode are ``unmatched``, and the rest
+are ``tentative``, with no mode and no error; without ``/bridge/modes`` in the bag every
+confirmed peak is ``unmatched``. The lateral channel uses the bag's ``/vehicle/anemometer``
+when it has it (the wind compensation).
 """
 
 from __future__ import annotations
@@ -121,7 +127,7 @@ def identify_bag(
 def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandResult:
     """Feed the bag's IMU and odometry to the estimator; report what it found."""
     from vbi_ros.bag.reader import BagReader
-    from vbi_ros.results import errors_against_modes, estimate_dict
+    from vbi_ros.results import classification_lines, classify_against_modes, estimate_dict
 
     config = estimator_config(scenario, args.set, args.channel)
     reader = BagReader(args.bag)
@@ -135,10 +141,9 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         )
     warn("identify", warnings)
     truth = {"model": found.model, "modes": found.modes} if found.modes else None
-    errors = (
-        errors_against_modes([p.frequency_hz for p in best.peaks], found.modes, config.channel)
-        if best
-        else []
+    result = estimate_dict(best) if best else None
+    identification = classify_against_modes(
+        result["peaks"] if result else [], found.modes, config.channel
     )
     data = {
         "bag": str(reader.path),
@@ -146,12 +151,14 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         "config": dataclasses.asdict(config),
         "imu_samples": found.imu_samples,
         "odometry_samples": found.odometry_samples,
+        "anemometer_samples": found.anemometer_samples,
         "estimates": len(found.estimates),
         "crossings": found.passes,
-        "result": estimate_dict(best) if best else None,
+        "result": result,
         "finals": [estimate_dict(e) for e in found.estimates if e.final],
         "truth": truth,
-        "errors": errors,
+        "wind_compensated": bool(best.wind_compensated) if best else False,
+        "identification": identification,
         "warnings": warnings,
     }
     lines = [
@@ -165,6 +172,8 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
             if config.removes_vehicle:
                 cancelled = config.channel == "vertical" and config.cancel_roughness
                 removed = ", car removed" + (", road cancelled" if cancelled else "")
+                if best.wind_compensated:
+                    removed += ", wind compensated"
             span = (
                 f"{best.windows_combined} window{'s' if best.windows_combined != 1 else ''} "
                 f"of {best.window_length_s:g} s from {best.passes_combined} "
@@ -176,14 +185,10 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
             f"{kind} estimate ({span}) ending at {best.window_end_ns / 1e9:.3f} s, "
             f"{config.channel} peaks (*: confirmed):"
         )
-        for index, peak in enumerate(best.peaks):
+        for peak in best.peaks:
             mark = "*" if peak.confirmed else " "
-            text = f" {mark}{peak.frequency_hz:8.4f} Hz  snr {peak.snr_db:5.1f} dB"
-            if errors:
-                error = errors[index]
-                text += (
-                    f"  vs mode {error['mode_index']} ({error['kind']}) "
-                    f"{error['mode_hz']:.4f} Hz: {error['error_percent']:+.2f} %"
-                )
-            lines.append(text)
+            lines.append(f" {mark}{peak.frequency_hz:8.4f} Hz  snr {peak.snr_db:5.1f} dB")
+        if found.modes:
+            lines.append("against the modes of /bridge/modes:")
+            lines += classification_lines(identification)
     return CommandResult(data=data, text="\n".join(lines))

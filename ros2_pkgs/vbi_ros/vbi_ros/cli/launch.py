@@ -9,8 +9,10 @@ ros__parameters:``) comes after them, so it can override any parameter. ``--laun
 replaces the default graph by a ``launch_ros``-style YAML description (see
 :mod:`vbi_ros.launcher`). ``--foxglove`` adds the ``foxglove`` node, which serves every topic to
 Foxglove on ws://127.0.0.1:8765 (``--foxglove-port``; :mod:`vbi_ros.nodes.foxglove_node`).
-At the end the estimators' final estimates are printed next to the bridge model's nearest
-modes.
+At the end the estimators' final estimates are printed against the bridge model's modes:
+confirmed peaks with a mode of the channel's kind within 5 % as identified modes (with the
+error), confirmed peaks without one apart, tentative peaks apart with no mode and no error
+(:func:`vbi_ros.results.classify_against_modes`).
 
 A graph without a simulator has no ``/clock``: its nodes wait for one, so ``--duration`` is
 then wall time (without it, the graph runs until Ctrl-C), and a line on stderr says so. A
@@ -32,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from vbi_ros.cli.common import CliError, CommandResult, Progress
-from vbi_ros.results import errors_against_modes
+from vbi_ros.results import classification_lines, classify_against_modes
 
 HELP = "start the ROS 2 node graph (wind, simulator, estimator, recorder) as processes"
 
@@ -119,32 +121,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _node_list(args: argparse.Namespace) -> list[str]:
-    if args.nodes is None:
-        nodes = list(DEFAULT_NODES) + (["recorder"] if args.record else [])
-    else:
-        nodes = [n.strip() for n in args.nodes.split(",") if n.strip()]
-        unknown = [n for n in nodes if n not in NODE_EXECUTABLES]
-        if unknown or not nodes:
-            raise CliError(
-                f"--nodes {args.nodes!r}: unknown node(s) {unknown} "
-                f"(known: {', '.join(NODE_EXECUTABLES)})"
-            )
-        if len(set(nodes)) != len(nodes):
-            raise CliError(f"--nodes {args.nodes!r} names a node twice")
-    if args.record and "recorder" not in nodes:
-        nodes.append("recorder")
-    if _foxglove(args) and "foxglove" not in nodes:
-        nodes.append("foxglove")
-    if getattr(args, "vertical", False) and "estimator_vertical" not in nodes:
-        nodes.append("estimator_vertical")
-    if "recorder" in nodes and not args.record:
-        raise CliError("the recorder needs --record DIR")
-    # The recorder starts first and stops last; the foxglove node next, so that its start-up
-    # is over before the simulator steps.
-    return sorted(nodes, key=lambda n: (n != "recorder", n != "foxglove"))
-
-
 def add_record_arguments(parser: argparse.ArgumentParser) -> None:
     """The recording options of ``ros2 bag record`` (Jazzy) that the recorder takes; each
     sets the recorder parameter of the same meaning (docs/bags.md has the mapping)."""
@@ -208,6 +184,32 @@ def record_parameters(args: argparse.Namespace) -> dict[str, Any]:
     if values and not args.record:
         raise CliError("the recording options (--topics, --max-bag-size, ...) need --record DIR")
     return values
+
+
+def _node_list(args: argparse.Namespace) -> list[str]:
+    if args.nodes is None:
+        nodes = list(DEFAULT_NODES) + (["recorder"] if args.record else [])
+    else:
+        nodes = [n.strip() for n in args.nodes.split(",") if n.strip()]
+        unknown = [n for n in nodes if n not in NODE_EXECUTABLES]
+        if unknown or not nodes:
+            raise CliError(
+                f"--nodes {args.nodes!r}: unknown node(s) {unknown} "
+                f"(known: {', '.join(NODE_EXECUTABLES)})"
+            )
+        if len(set(nodes)) != len(nodes):
+            raise CliError(f"--nodes {args.nodes!r} names a node twice")
+    if args.record and "recorder" not in nodes:
+        nodes.append("recorder")
+    if _foxglove(args) and "foxglove" not in nodes:
+        nodes.append("foxglove")
+    if getattr(args, "vertical", False) and "estimator_vertical" not in nodes:
+        nodes.append("estimator_vertical")
+    if "recorder" in nodes and not args.record:
+        raise CliError("the recorder needs --record DIR")
+    # The recorder starts first and stops last; the foxglove node next, so that its start-up
+    # is over before the simulator steps.
+    return sorted(nodes, key=lambda n: (n != "recorder", n != "foxglove"))
 
 
 def _foxglove(args: argparse.Namespace) -> bool:
@@ -379,8 +381,8 @@ def _report(result_file: Path) -> dict[str, Any] | None:
     except (OSError, ValueError):
         return None
     finals = data.get("final_estimates", [])
-    peaks = sorted(p["frequency_hz"] for p in finals[-1]["peaks"]) if finals else []
-    data["comparison"] = errors_against_modes(peaks, data.get("modes", []), data["channel"])
+    peaks = finals[-1]["peaks"] if finals else []
+    data["identification"] = classify_against_modes(peaks, data.get("modes", []), data["channel"])
     return data
 
 
@@ -405,15 +407,15 @@ def _estimate_lines(data: dict[str, Any] | None) -> list[str]:
     if data is None or not data.get("final_estimates"):
         lines.append("no final estimate (the test car did not finish a crossing)")
         return lines
-    lines.append(f"final {data['channel']} estimate vs the nearest mode of the bridge model:")
-    lines.append("  identified_hz   model_hz   error")
-    if not data["comparison"]:  # no /bridge/modes heard
-        peaks = sorted(p["frequency_hz"] for p in data["final_estimates"][-1]["peaks"])
-        lines += [f"  {f:12.4f}          -       -" for f in peaks]
-    for row in data["comparison"]:
-        error = row["error_percent"]
-        error_text = "      -" if error is None else f"{error:+6.2f} %"
-        lines.append(f"  {row['peak_hz']:12.4f} {row['mode_hz']:10.4f} {error_text}")
+    final = data["final_estimates"][-1]
+    passes = final.get("passes_combined", 1)
+    lines.append(
+        f"final {data['channel']} estimate ({passes} pass{'es' if passes != 1 else ''}) "
+        "against the bridge model's modes:"
+    )
+    if not data.get("modes"):
+        lines.append("  (no /bridge/modes heard: peaks cannot be matched to modes)")
+    lines += classification_lines(data["identification"])
     return lines
 
 

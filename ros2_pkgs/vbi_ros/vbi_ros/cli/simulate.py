@@ -15,21 +15,27 @@ test car and IMU; the iteration-based wind/VBI solver) and writes ``DIR/vehicle.
   displacement in map axes (y left, z up) at the front axle's contact on the lane centre
   line, as the wheels ride on it (zero off the deck), without road profile or noise
   (:meth:`sim_core.vbi.simulate.CrossingSimulation.deck_motion_m`);
+* ``anemometer_t_s`` (M,), ``anemometer_mps`` (M, 3): the roof anemometer's readings, the
+  air velocity relative to its head in body FLU (:mod:`sim_core.vehicle.anemometer`);
 * for ``yang2004`` also ``u_vehicle_m`` (body vertical displacement from its static state)
   and ``u_contact_m`` (deck deflection under the wheel), to compare with eq. 3.
 
 JSON (``--json``): ``{"scenario", "seed", "duration_s", "steps", "wall_s",
 "real_time_factor", "iterations": {"mean", "max"}, "n_traffic_vehicles", "basis",
 "out", "on_bridge_s", "resolution_hz", "crossing_blur_hz", "lateral": {...},
-"vertical": {...}, "estimator": {"method", "finals", "final", "errors"}}``; ``estimator`` is
-what the estimator node makes of the record with its defaults (welch, the car removed,
-every pass combined: :func:`sim_core.vbi.simulate.estimate_crossing`; ``final`` is null when
-the car spent less than ``min_window_s`` on the deck); each channel holds ``band_hz``, the
-identified ``peaks`` of its
-on-bridge amplitude spectrum (``frequency_hz``, ``amplitude``, the nearest ``model_hz`` of
-the matching kind and the ``relative_error``) and the model's frequencies in the band
-(``model_hz``). A single crossing lasts ``T = L / v``: its spectrum resolves ``1 / T`` and
-a mode seen by the moving car splits into ``f +- v / (2 L)`` (``crossing_blur_hz``).
+"vertical": {...}, "estimator": {"method", "finals", "final", "wind_compensated",
+"identification"}}``; ``estimator`` is what the estimator node makes of the record with its
+defaults (welch, the car and its wind load removed, every pass combined:
+:func:`sim_core.vbi.simulate.estimate_crossing`; ``final`` is null when the car spent less
+than ``min_window_s`` on the deck); ``identification`` splits the final's peaks
+(:func:`vbi_ros.results.classify_against_modes`): ``identified`` (confirmed, a lateral mode
+within 5 %: the mode, its label and the error), ``unmatched`` (confirmed, no mode within
+5 %) and ``tentative`` (not confirmed: no mode, no error). Each channel holds ``band_hz``,
+the largest ``peaks`` of its raw on-bridge amplitude spectrum (the paper's single FFT:
+``frequency_hz``, ``amplitude``, and the nearest ``model_hz`` of the matching kind with the
+``relative_error`` when it lies within 5 %, else null) and the model's frequencies in the
+band (``model_hz``). A single crossing lasts ``T = L / v``: its spectrum resolves ``1 / T``
+and a mode seen by the moving car splits into ``f +- v / (2 L)`` (``crossing_blur_hz``).
 """
 
 from __future__ import annotations
@@ -109,7 +115,7 @@ def estimator_summary(result: CrossingResult, scenario: Any) -> dict[str, Any]:
     """What the estimator node would report on this record (its default settings): every
     pass's final estimate, the last one, and its errors against the modes of its channel."""
     from sim_core.vbi.simulate import default_estimator_config, estimate_crossing
-    from vbi_ros.results import errors_against_modes, estimate_dict
+    from vbi_ros.results import classify_against_modes, estimate_dict
 
     config = default_estimator_config(result, scenario)
     estimates = estimate_crossing(result, scenario, config)
@@ -125,10 +131,9 @@ def estimator_summary(result: CrossingResult, scenario: Any) -> dict[str, Any]:
         "method": config.method + (", car removed" if config.removes_vehicle else ""),
         "finals": [estimate_dict(e) for e in finals],
         "final": estimate_dict(last) if last is not None else None,
-        "errors": (
-            errors_against_modes([p.frequency_hz for p in last.peaks], modes, "lateral")
-            if last is not None
-            else []
+        "wind_compensated": bool(last.wind_compensated) if last is not None else False,
+        "identification": classify_against_modes(
+            estimate_dict(last)["peaks"] if last is not None else [], modes, "lateral"
         ),
     }
 
@@ -136,6 +141,8 @@ def estimator_summary(result: CrossingResult, scenario: Any) -> dict[str, Any]:
 def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandResult:
     """Simulate, write ``vehicle.npz``, report the spectral peaks against the modes."""
     import numpy as np
+
+    from vbi_ros.results import classification_lines
 
     out = _output_dir(args.out)
     refuse_overwrite(out / "vehicle.npz", "--out", args.force)
@@ -183,6 +190,8 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
             peaks = ", ".join(
                 f"{p['frequency_hz']:.3f} Hz (model {p['model_hz']:.3f}, "
                 f"{100.0 * p['relative_error']:+.1f} %)"
+                if p["model_hz"] is not None
+                else f"{p['frequency_hz']:.3f} Hz (no mode within 5 %)"
                 for p in entry["peaks"]
             )
             lines.append(f"  {channel} peaks in {low:g}-{high:g} Hz: {peaks or 'none'}")
@@ -190,12 +199,10 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         lines.append("  the test car did not cross the deck in this run: no spectra")
     final = data["estimator"]["final"]
     if final is not None:
-        found = ", ".join(
-            f"{p['frequency_hz']:.4f} Hz{' (confirmed)' if p['confirmed'] else ''}"
-            for p in final["peaks"]
-        )
+        wind = ", wind compensated" if data["estimator"]["wind_compensated"] else ""
         lines.append(
-            f"  estimator ({data['estimator']['method']}, {final['windows_combined']} windows "
-            f"from {final['passes_combined']} pass(es)): {found or 'no peak'}"
+            f"  estimator ({data['estimator']['method']}{wind}, {final['windows_combined']} "
+            f"windows from {final['passes_combined']} pass(es)):"
         )
+        lines += classification_lines(data["estimator"]["identification"], indent="    ")
     return CommandResult(data=data, text="\n".join(lines))
