@@ -1,49 +1,41 @@
-"""How well the lateral frequencies are identified: a Monte Carlo of KPH runs (issue #8).
+"""How well L1 and L2 are identified from the car, with its model perturbed (issue #17).
 
-For each speed, wind speed and seed, one KPH run with ``--passes`` crossings of the test car
-(there and back, ``--gap-s`` between them; wind, traffic, road and IMU noise all seeded) is
-simulated offline (``run_crossing``), and its streams are fed, as the ROS graph feeds the
-estimator node (IMU at 200 Hz with its gyro, odometry at 50 Hz), to:
+The campaign ``campaigns/estimator_wind.toml`` (:mod:`sim_core.campaign`, the code of ``vbi
+campaign``, on Dask): KPH at 72 km/h in the preset's 20 m/s cross wind, ``--passes`` crossings
+there and back per run (10 by default), ``--seeds`` seeds (50 by default). Each run's streams
+are fed, as the ROS graph feeds the estimator node, to
 
-* ``estimator``: this project's estimator with its defaults (``estimate_crossing``, which
-  feeds the record as the graph does), ``OnlineEstimator`` method
-  ``welch`` (12 s windows averaged over the crossing and the passes before it, the car's
-  own sway and roll removed through its model, ``sim_core.identify``);
-* ``paper``: the paper's method, one Hann-windowed FFT of one crossing's raw lateral IMU
-  channel (``OnlineEstimator`` method ``window``; "N passes" is its estimate of the N-th
-  crossing alone: the method does not combine crossings);
-* ``SSI-cov``: pyOMA2 1.4.3 covariance-driven stochastic subspace identification, the
-  reference operational modal analysis method, on the same on-bridge streams after the same
-  vehicle removal (single channel, decimated to 20 Hz, 80 block rows, orders up to 60,
-  relaxed hard criteria as PEERS.md advises); its estimates are the two most populated
-  clusters of stable poles in the band, with the poles of every pass pooled for N passes.
-  Skipped with a message when pyoma2 is missing.
+* ``estimator``: this project's estimator (welch windows averaged over the passes, the car's
+  sway and roll removed through its model, and its response to the wind on its body taken
+  out with the roof anemometer: :mod:`sim_core.identify.wind_compensation`);
+* ``no-wind``: the same without the wind compensation;
+* ``paper``: the paper's single FFT of one crossing's raw lateral channel ("N passes": the
+  N-th crossing alone);
+* ``SSI-cov``: pyOMA2's covariance-driven SSI on the car-removed stream, poles of N passes
+  pooled (its two clusters count as confirmed);
 
-Each method reports two frequencies in 0.3-2 Hz after the first pass and after the N-th;
-the error of a mode is that of the estimate nearest to it, ``|f - f_mode| / f_mode``, with
-the modal frequencies of the run's own bridge model as truth. The table gives per mode the
-median and the 84th percentile of the error over the seeds and the share within 3 %. The
-acceptance of issue #8 (median below 1.5 % with one pass and 0.5 % with five, for L1 and
-L2) is printed as met or not, from these numbers.
+with the estimator's car model **perturbed** (mass +-5 %, suspension stiffness +-15 %,
+damping +-30 %, uniform, seeded per run: :mod:`sim_core.identify.nominal_car`; the
+aerodynamic coefficients are not used by the estimator, so their +-30 % does not act) and
+**exact**. After N = 1, 2, 5, 10 (and 20 with ``--passes 20``) passes it reports per mode
 
-By default both channels are scored from the same runs (``--channel lateral`` or
-``--channel vertical`` for one): the vertical one scores the first two **vertical** modes V1,
-V2 from the IMU's vertical channel, in 0.2-0.65 Hz (below the pylon and torsional modes at
-0.70-0.74 Hz, which dominate that channel at the lane's eccentricity): ``estimator`` is
-``EstimatorConfig.vertical`` (axle contact-point response with the road profile cancelled by
-the two axles, :mod:`sim_core.identify.vertical_contact`), ``no-cancel`` the same without the
-cancellation, ``paper`` one FFT of the raw vertical channel, ``SSI-cov`` pyOMA2 on the
-cancelled stream.
+* the error ``|f - f_mode| / f_mode`` of the peak nearest the mode among the final estimate's
+  peaks (confirmed or tentative; no peak: infinite): median and 10th-90th percentiles;
+* the detection rate: a *confirmed* peak within 5 % of the mode;
 
-The runs are the campaign ``campaigns/estimator_quality.toml`` (:mod:`sim_core.campaign`,
-the same code as ``vbi campaign``), on Dask: a ``LocalCluster`` of ``--jobs`` workers, or the
-cluster of ``--scheduler ADDRESS``; the options below change its grid. The rows go to
-``--out DIR`` (default: a new temporary directory) as ``runs.csv`` and ``runs.jsonl``.
+and the share of final estimates holding a confirmed peak that matches no lateral mode of the
+model within 5 % (a false confirmation). Truth: the run's own model modes. Then the
+acceptance of issue #17 (perturbed model): L1 median error <= 1.5 % after one pass and <=
+0.5 % after five; L2 detected in >= 80 % of seeds after ten with a median error <= 2 %; false
+confirmations <= 5 % of final estimates.
 
-Run: ``python benchmarks/bench_estimator_quality.py [--seeds 10] [--passes 5]
-[--speeds-kmh 72 ...] [--wind-mps 20 ...] [--channel lateral vertical] [--road-class C]
-[--figure PATH] [--jobs 2] [--scheduler ADDRESS] [--out DIR [--resume]]``. Each 5-pass run
-simulates about 4 minutes (20-60 s of wall time on one core).
+``--figure PATH`` draws the error and the detection rate against the number of passes.
+``--out DIR`` keeps the rows (``--resume`` continues a campaign there; with every run done,
+the tables are made from the rows without simulating). Each 10-pass run simulates about 11
+minutes of the crossing (1-4 minutes of wall time on one core).
+
+Run: ``python benchmarks/bench_estimator_quality.py [--seeds 50] [--passes 10] [--jobs 2]
+[--scheduler ADDRESS] [--out DIR [--resume]] [--figure PATH]``.
 """
 
 from __future__ import annotations
@@ -65,137 +57,262 @@ from numpy.typing import NDArray  # noqa: E402
 
 from sim_core.campaign import Campaign, load  # noqa: E402
 from sim_core.campaign.execute import run_campaign  # noqa: E402
-from sim_core.campaign.scoring import SPECS, ssi_available  # noqa: E402
-from sim_core.campaign.summary import cells, errors_of  # noqa: E402
-from sim_core.scenario import preset  # noqa: E402
+from sim_core.campaign.scoring import ssi_available  # noqa: E402
 
-CAMPAIGN = Path(__file__).resolve().parent.parent / "campaigns" / "estimator_quality.toml"
-HIT_FRACTION = 0.03
-TARGETS = {1: 0.015, 5: 0.005}  # issue #8: median error with one and with five passes
-#: issue #8's acceptance applies to these channels.
-TARGET_CHANNELS = ("lateral",)
-WHEN = {0: "first", 1: "last"}
+CAMPAIGN = Path(__file__).resolve().parent.parent / "campaigns" / "estimator_wind.toml"
+PASS_COUNTS = (1, 2, 5, 10, 20)
+#: A confirmed peak within this fraction of a mode detects it (vbi_ros.results.MATCH_FRACTION).
+DETECT_FRACTION = 0.05
+METHODS = ("estimator", "no-wind", "paper", "SSI-cov")
+MODELS = ("perturbed", "exact")
 
 Row = Mapping[str, Any]
 
 
 def campaign_for(args: argparse.Namespace, with_ssi: bool) -> Campaign:
-    """``campaigns/estimator_quality.toml`` with the options' grid, channels and road."""
-    grid: dict[str, Any] = {
-        "seeds": {"first": args.first_seed, "count": args.seeds},
-        "speed_kmh": list(args.speeds_kmh),
-        "passes": [args.passes],
-    }
-    if args.wind_mps != [None]:
-        grid["wind_mps"] = list(args.wind_mps)
-    base: dict[str, Any] = {
-        "preset": "kph",
-        "test_car": {"return_passes": True, "pass_gap_s": args.gap_s},
-    }
-    if args.road_class is not None:
-        base["road"] = {"roughness_class": args.road_class}
-    methods = ["estimator", "no-cancel", "paper"] + (["SSI-cov"] if with_ssi else [])
-    score = {"channels": list(args.channel), "methods": methods}
-    return load(CAMPAIGN, grid=grid, base=base, score=score)
-
-
-def errors(
-    rows: Sequence[Row], channel: str, method: str, which: int, mode: int
-) -> NDArray[np.float64]:
-    """|relative error| of the estimate nearest to mode ``mode`` (0 or 1) of ``channel``,
-    per run; inf where the method gave nothing. ``which``: 0 after the first pass, 1 after
-    the last."""
-    return errors_of(rows, channel, method, WHEN[which], mode)
-
-
-def report(rows: Sequence[Row], passes: int, channel: str, road_class: str) -> list[str]:
-    """The table of one (speed, wind) group on one channel and the acceptance lines."""
-    first = next(r for r in rows if r["status"] == "ok")
-    spec = SPECS[channel]
-    m1, m2 = first["modes_hz"][channel]
-    seeds = ", ".join(str(r["seed"]) for r in rows)
-    failed = [r for r in rows if r["status"] != "ok"]
-    lines = [
-        f"\nKPH, {first['speed_mps'] * 3.6:g} km/h, wind {first['mean_wind_mps']:g} m/s, road "
-        f"class {road_class}, {channel} channel, {len(rows)} seeds ({seeds}), {passes} passes; "
-        f"modes {spec.label}1 = {m1:.4f} Hz, {spec.label}2 = {m2:.4f} Hz; error = "
-        f"|f - f_mode| / f_mode of the nearest of two estimates in "
-        f"{spec.band_hz[0]:g}-{spec.band_hz[1]:g} Hz"
-    ]
-    lines += [f"  run failed: {r['key']}: {r['error']}" for r in failed]
-    head = f"{'method':10s} {'passes':>6s} |" + "".join(
-        f" {spec.label}{j + 1} median    p84   <3% |" for j in range(2)
+    """The campaign file with the options' seeds and passes."""
+    counts = [n for n in PASS_COUNTS if n <= args.passes]
+    methods = [m for m in METHODS if with_ssi or m != "SSI-cov"]
+    return load(
+        CAMPAIGN,
+        grid={
+            "seeds": {"first": args.first_seed, "count": args.seeds},
+            "speed_kmh": [72.0],
+            "passes": [args.passes],
+        },
+        score={
+            "channels": ["lateral"],
+            "methods": methods,
+            "hit_fraction": DETECT_FRACTION,
+            "pass_counts": counts,
+            "car_models": list(MODELS),
+        },
     )
-    lines += [head, "-" * len(head)]
-    methods = [m for m in spec.methods if m in first["estimates_hz"][channel]]
-    for method in methods:
-        for which, count in ((0, 1), (1, passes)):
-            row = f"{method:10s} {count:6d} |"
-            for mode in range(2):
-                e = errors(rows, channel, method, which, mode)
-                finite = e[np.isfinite(e)]
-                median = float(np.median(e))
-                p84 = float(np.percentile(finite, 84)) if finite.size else float("inf")
-                hits = 100 * np.mean(e < HIT_FRACTION)
-                row += f" {100 * median:8.2f}% {100 * p84:6.2f}% {hits:4.0f}% |"
-            lines.append(row)
-    if channel not in TARGET_CHANNELS:
-        return lines
-    for count, target in TARGETS.items():
-        which = 0 if count == 1 else 1
-        if count != 1 and count != passes:
+
+
+def lateral_modes_hz(band_hz: tuple[float, float] = (0.3, 2.0)) -> NDArray[np.float64]:
+    """Every lateral mode of the KPH model in the band (the truth of a false confirmation)."""
+    from sim_core.bridges import build_bridge
+    from sim_core.scenario import preset
+
+    scenario = preset("kph")
+    modes = build_bridge(scenario.bridge).modes(scenario.solver.n_modes)
+    freqs = np.asarray(modes.frequencies_hz, dtype=np.float64)
+    kinds = np.asarray(modes.kinds)
+    lateral = freqs[kinds == "lateral"]
+    return lateral[(lateral >= band_hz[0]) & (lateral <= band_hz[1])]
+
+
+def peaks_of(row: Row, model: str, method: str, n: int) -> tuple[list[float], list[float]]:
+    """(confirmed, tentative) peak frequencies of one run after ``n`` passes, Hz."""
+    cell = row["by_passes"]["lateral"][model][method][str(n)]
+    return list(cell["confirmed_hz"]), list(cell["tentative_hz"])
+
+
+def mode_error(confirmed: list[float], tentative: list[float], mode_hz: float) -> float:
+    """Relative error of the peak nearest ``mode_hz`` (any status); inf without peaks."""
+    found = np.asarray(confirmed + tentative, dtype=np.float64)
+    if found.size == 0:
+        return float("inf")
+    return float(np.min(np.abs(found - mode_hz)) / mode_hz)
+
+
+def detected(confirmed: list[float], mode_hz: float) -> bool:
+    """A confirmed peak within :data:`DETECT_FRACTION` of the mode."""
+    return any(abs(f - mode_hz) <= DETECT_FRACTION * mode_hz for f in confirmed)
+
+
+def false_confirmation(confirmed: list[float], lateral_hz: NDArray[np.float64]) -> bool:
+    """A confirmed peak with no lateral mode within :data:`DETECT_FRACTION`."""
+    return any(
+        lateral_hz.size == 0 or np.min(np.abs(lateral_hz - f)) > DETECT_FRACTION * f
+        for f in confirmed
+    )
+
+
+def statistics(
+    rows: Sequence[Row], lateral_hz: NDArray[np.float64]
+) -> dict[tuple[str, str, int], dict[str, Any]]:
+    """(model, method, N) -> per mode errors, detections and the false-confirmation share."""
+    ok = [r for r in rows if r["status"] == "ok" and "by_passes" in r]
+    out: dict[tuple[str, str, int], dict[str, Any]] = {}
+    if not ok:
+        return out
+    sample = ok[0]["by_passes"]["lateral"]
+    for model in (m for m in MODELS if m in sample):
+        for method in (m for m in METHODS if m in sample[model]):
+            for key in sample[model][method]:
+                n = int(key)
+                errors = np.zeros((len(ok), 2))
+                hits = np.zeros((len(ok), 2), dtype=bool)
+                false = np.zeros(len(ok), dtype=bool)
+                for i, row in enumerate(ok):
+                    confirmed, tentative = peaks_of(row, model, method, n)
+                    for j, mode in enumerate(row["modes_hz"]["lateral"][:2]):
+                        errors[i, j] = mode_error(confirmed, tentative, mode)
+                        hits[i, j] = detected(confirmed, mode)
+                    false[i] = false_confirmation(confirmed, lateral_hz)
+                out[(model, method, n)] = {"errors": errors, "hits": hits, "false": false}
+    return out
+
+
+def percentile(values: NDArray[np.float64], q: float) -> float:
+    """``q``-th percentile, infinite values counted as the largest."""
+    return float(np.percentile(np.where(np.isfinite(values), values, 1e9), q))
+
+
+def pct(value: float) -> str:
+    """A percentage, or '-' for an error of no peak."""
+    return f"{100 * value:6.2f}%" if value < 1e8 else "     - "
+
+
+def report(stats: Mapping[tuple[str, str, int], Mapping[str, Any]], seeds: int) -> list[str]:
+    """The tables (one per car model) and the acceptance lines."""
+    lines = []
+    for model in MODELS:
+        keys = sorted(
+            (k for k in stats if k[0] == model), key=lambda k: (METHODS.index(k[1]), k[2])
+        )
+        if not keys:
             continue
-        for mode in range(2):
-            median = float(np.median(errors(rows, channel, "estimator", which, mode)))
-            verdict = "met" if median < target else "NOT met"
-            lines.append(
-                f"  acceptance (issue #8): L{mode + 1}, {count} pass(es): median "
-                f"{100 * median:.2f} % against < {100 * target:g} %: {verdict}"
-            )
+        lines.append(
+            f"\nestimator's car model: {model}; {seeds} seeds; error of the nearest peak "
+            "(median, 10-90 %), detection = a confirmed peak within 5 %, false = a final "
+            "estimate with a confirmed peak matching no lateral mode"
+        )
+        head = (
+            f"{'method':10s} {'passes':>6s} | {'L1 median':>9s} {'10-90 %':>17s} {'det':>4s} | "
+            f"{'L2 median':>9s} {'10-90 %':>17s} {'det':>4s} | {'false':>5s}"
+        )
+        lines += [head, "-" * len(head)]
+        for key in keys:
+            s = stats[key]
+            text = f"{key[1]:10s} {key[2]:6d} |"
+            for j in range(2):
+                e = s["errors"][:, j]
+                text += (
+                    f" {pct(percentile(e, 50)):>9s} {pct(percentile(e, 10))}-"
+                    f"{pct(percentile(e, 90))} {100 * np.mean(s['hits'][:, j]):3.0f}% |"
+                )
+            text += f" {100 * np.mean(s['false']):4.0f}%"
+            lines.append(text)
+    lines.append("")
+    lines += acceptance(stats)
     return lines
 
 
-def figure(rows: Sequence[Row], passes: int, channel: str, path: Path) -> None:
-    """Error distributions per method, mode and pass count, as strips (PNG)."""
+def acceptance(stats: Mapping[tuple[str, str, int], Mapping[str, Any]]) -> list[str]:
+    """Issue #17's targets on the perturbed model, each met or not, from the tables."""
+    lines = []
+
+    def get(n: int) -> Mapping[str, Any] | None:
+        return stats.get(("perturbed", "estimator", n))
+
+    checks: list[tuple[int, str, Any]] = [
+        (
+            1,
+            "L1 median error after 1 pass <= 1.5 %",
+            lambda s: percentile(s["errors"][:, 0], 50) <= 0.015,
+        ),
+        (
+            5,
+            "L1 median error after 5 passes <= 0.5 %",
+            lambda s: percentile(s["errors"][:, 0], 50) <= 0.005,
+        ),
+        (
+            10,
+            "L2 detected in >= 80 % of seeds after 10 passes",
+            lambda s: np.mean(s["hits"][:, 1]) >= 0.8,
+        ),
+        (
+            10,
+            "L2 median error after 10 passes <= 2 %",
+            lambda s: percentile(s["errors"][:, 1], 50) <= 0.02,
+        ),
+    ]
+    for n, text, test in checks:
+        s = get(n)
+        lines.append(
+            f"  acceptance (issue #17): {text}: "
+            + ("not measured (too few passes)" if s is None else ("met" if test(s) else "NOT met"))
+        )
+    worst = max(
+        (
+            float(np.mean(s["false"]))
+            for k, s in stats.items()
+            if k[:2] == ("perturbed", "estimator")
+        ),
+        default=None,
+    )
+    if worst is not None:
+        lines.append(
+            "  acceptance (issue #17): false confirmations <= 5 % of final estimates (worst "
+            f"pass count {100 * worst:.0f} %): " + ("met" if worst <= 0.05 else "NOT met")
+        )
+    return lines
+
+
+def figure(
+    stats: Mapping[tuple[str, str, int], Mapping[str, Any]], seeds: int, path: Path
+) -> None:
+    """Median error (10-90 % band) and detection rate against the number of passes."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    spec = SPECS[channel]
-    first = next(r for r in rows if r["status"] == "ok")
-    methods = [m for m in spec.methods if m in first["estimates_hz"][channel]]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    rng = np.random.default_rng(0)
-    for mode, ax in enumerate(axes):
-        labels = []
-        for k, (method, which) in enumerate((m, w) for m in methods for w in (0, 1)):
-            e = 100 * errors(rows, channel, method, which, mode)
-            e = np.where(np.isfinite(e), e, 100.0)
-            x = k + 0.15 * rng.uniform(-1, 1, e.size)
-            ax.plot(
-                x, np.maximum(e, 1e-3), "o", ms=4, alpha=0.7, color="C0" if which == 0 else "C1"
-            )
-            ax.plot([k - 0.3, k + 0.3], [np.median(e)] * 2, "k-", lw=2)
-            labels.append(f"{method}\n{1 if which == 0 else passes} pass{'es' if which else ''}")
-        if channel in TARGET_CHANNELS:
-            for count, target in TARGETS.items():
-                ax.axhline(
-                    100 * target,
-                    color="C3" if count == 1 else "C2",
-                    ls="--",
-                    lw=1,
-                    label=f"target, {count} pass{'es' if count > 1 else ''}",
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    colours = {m: f"C{k}" for k, m in enumerate(METHODS)}
+    targets = {0: {1: 0.015, 5: 0.005}, 1: {10: 0.02}}
+    for j, label in enumerate(("L1", "L2")):
+        err_ax, det_ax = axes[0, j], axes[1, j]
+        for model, style in (("perturbed", "-"), ("exact", ":")):
+            for method in METHODS:
+                keys = sorted(k for k in stats if k[0] == model and k[1] == method)
+                if not keys:
+                    continue
+                n = np.array([k[2] for k in keys])
+                e = [stats[k]["errors"][:, j] for k in keys]
+                median = np.array([percentile(x, 50) for x in e])
+                name = f"{method} ({model})"
+                err_ax.plot(
+                    n,
+                    100 * np.minimum(median, 1.0),
+                    style,
+                    marker="o",
+                    color=colours[method],
+                    label=name,
                 )
-            axes[0].legend(fontsize=7, loc="upper left")
-        ax.set_yscale("log")
-        ax.set_xticks(range(len(labels)), labels, fontsize=7)
-        ax.set_title(f"{spec.label}{mode + 1} = {first['modes_hz'][channel][mode]:.3f} Hz")
-        ax.grid(True, which="both", axis="y", alpha=0.3)
-    axes[0].set_ylabel("|f - f_mode| / f_mode (%)")
+                if model == "perturbed":
+                    lo = np.array([percentile(x, 10) for x in e])
+                    hi = np.array([percentile(x, 90) for x in e])
+                    err_ax.fill_between(
+                        n,
+                        100 * np.minimum(lo, 1.0),
+                        100 * np.minimum(hi, 1.0),
+                        color=colours[method],
+                        alpha=0.12,
+                    )
+                det = [100 * np.mean(stats[k]["hits"][:, j]) for k in keys]
+                det_ax.plot(n, det, style, marker="o", color=colours[method], label=name)
+        for count, target in targets[j].items():
+            err_ax.plot([count], [100 * target], "k*", ms=12)
+        if j == 1:
+            det_ax.axhline(80.0, color="k", lw=0.8, ls="--")
+        err_ax.set_yscale("log")
+        err_ax.set_ylabel(f"{label}: |f - f_mode| / f_mode (%)")
+        err_ax.set_title(f"{label}: median error, 10-90 % band (perturbed model)", fontsize=9)
+        det_ax.set_ylabel(f"{label}: detected (%)")
+        det_ax.set_xlabel("passes")
+        det_ax.set_ylim(-5, 105)
+        for ax in (err_ax, det_ax):
+            ax.set_xscale("log")
+            ax.set_xticks(list(PASS_COUNTS), [str(p) for p in PASS_COUNTS])
+            ax.grid(True, which="both", alpha=0.3)
+    axes[1, 0].legend(fontsize=7, loc="upper left")
     fig.suptitle(
-        f"KPH, {first['speed_mps'] * 3.6:g} km/h, wind {first['mean_wind_mps']:g} m/s, "
-        f"{channel} channel: {len(rows)} seeds, median as bar",
+        f"KPH, 72 km/h, 20 m/s cross wind: {seeds} seeds; solid: the estimator's car model "
+        "perturbed, dotted: exact; stars: issue #17's targets",
         fontsize=9,
     )
     fig.tight_layout()
@@ -211,41 +328,16 @@ def progress(done: int, total: int, failed: int) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """Parse the options, run the campaign and print one table per speed and wind."""
+    """Parse the options, run (or resume) the campaign, print the tables and the verdicts."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
-    parser.add_argument("--seeds", type=int, default=10, help="runs per speed and wind")
+    parser.add_argument("--seeds", type=int, default=50, help="runs (seeds)")
     parser.add_argument("--first-seed", type=int, default=1)
-    parser.add_argument("--passes", type=int, default=5)
-    parser.add_argument("--gap-s", type=float, default=20.0, help="time between passes, s")
-    parser.add_argument("--speeds-kmh", type=float, nargs="+", default=[72.0])
-    parser.add_argument(
-        "--wind-mps",
-        type=float,
-        nargs="+",
-        default=[None],
-        help="mean wind speeds (default: the preset's)",
-    )
-    parser.add_argument(
-        "--channel",
-        nargs="+",
-        default=list(SPECS),
-        choices=tuple(SPECS),
-        help="IMU channels to score (from the same runs; default both)",
-    )
-    parser.add_argument(
-        "--road-class", default=None, help="ISO 8608 class of the road (default: the preset's)"
-    )
+    parser.add_argument("--passes", type=int, default=10, help="passes per run (<= 20 scored)")
     parser.add_argument("--jobs", type=int, default=2, help="LocalCluster workers")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler")
-    parser.add_argument(
-        "--out", type=Path, help="campaign directory (default: a new temporary one)"
-    )
+    parser.add_argument("--out", type=Path, help="campaign directory (default: a new one)")
     parser.add_argument("--resume", action="store_true", help="continue the campaign in --out")
-    parser.add_argument(
-        "--figure",
-        type=Path,
-        help="write the first group's figure here (one per channel: PATH, PATH_vertical)",
-    )
+    parser.add_argument("--figure", type=Path, help="write the figure here (PNG)")
     args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
     with_ssi = ssi_available()
     if not with_ssi:
@@ -260,22 +352,15 @@ def main(argv: Sequence[str] | None = None) -> None:
         resume=args.resume,
         progress=progress,
     )
-    road = args.road_class or preset("kph").road.roughness_class
-    figure_path = args.figure
-    for group in cells(campaign, done.rows).values():
-        if not any(r["status"] == "ok" for r in group):
-            print(f"\nevery run of {group[0]['cell']} failed: {group[0]['error']}")
-            continue
-        for channel in args.channel:
-            print("\n".join(report(group, args.passes, channel, road)))
-        if figure_path is not None:
-            for k, channel in enumerate(args.channel):
-                path = figure_path
-                if k:
-                    path = path.with_name(f"{path.stem}_{channel}{path.suffix}")
-                figure(group, args.passes, channel, path)
-                print(f"  figure: {path}")
-            figure_path = None
+    failed = [r for r in done.rows if r["status"] != "ok"]
+    for row in failed:
+        print(f"  run failed: {row['key']}: {row['error']}")
+    stats = statistics(done.rows, lateral_modes_hz())
+    seeds = len(done.rows) - len(failed)
+    print("\n".join(report(stats, seeds)))
+    if args.figure is not None and stats:
+        figure(stats, seeds, args.figure)
+        print(f"  figure: {args.figure}")
     print(
         f"  ({done.wall_s:.0f} s wall for {len(done.rows) - done.skipped} runs on "
         f"{done.workers} workers; rows in {out})"

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 from pathlib import Path
 from typing import Any
@@ -141,8 +142,27 @@ def test_the_command_refuses_a_bad_file_in_one_line(tmp_path: Path) -> None:
 def test_the_shipped_campaign_files_load() -> None:
     root = Path(__file__).resolve().parent.parent / "campaigns"
     sizes = {p.stem: len(load(p).runs) for p in sorted(root.glob("*.toml"))}
-    assert sizes == {"change_detection": 4, "estimator_quality": 10, "quick": 4}
+    assert sizes == {
+        "change_detection": 4,
+        "estimator_quality": 10,
+        "estimator_wind": 50,
+        "quick": 4,
+    }
     assert load(root / "change_detection.toml").change is not None
+    wind = load(root / "estimator_wind.toml").runs[0]
+    assert wind.pass_counts == (1, 2, 5, 10) and wind.car_models == ("perturbed", "exact")
+    assert wind.scenario.test_car.passes == 10
+
+
+def test_pass_counts_and_car_models_are_checked(tmp_path: Path) -> None:
+    for extra, message in (
+        ("pass_counts = [0]", "score.pass_counts[0]"),
+        ('car_models = ["nominal"]', "score.car_models[0] = 'nominal' is not one of"),
+    ):
+        path = tmp_path / "bad.toml"
+        path.write_text(f"[score]\n{extra}\n", encoding="utf-8")
+        with pytest.raises(CampaignError, match=re.escape(message)):
+            load(path)
 
 
 def test_a_local_cluster_campaign_records_a_failing_run_and_resumes(tmp_path: Path) -> None:

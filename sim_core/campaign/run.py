@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from sim_core.campaign.scoring import score_channel
+from sim_core.campaign.scoring import score_channel, score_pass_counts
 from sim_core.campaign.spec import RunSpec
 from sim_core.vbi.simulate import CrossingResult, run_crossing
 
@@ -88,7 +88,8 @@ def execute_run(
                 spec.scenario,
                 channel,
                 spec.estimator[channel],
-                spec.methods,
+                # with pass_counts, every method is scored in by_passes below
+                ("estimator",) if spec.pass_counts else spec.methods,
                 keep_spectra=spec.keep_spectra,
             )
             row["modes_hz"][channel] = scored.modes_hz
@@ -97,6 +98,19 @@ def execute_run(
             row["all_pass_peaks_hz"][channel] = scored.all_pass_peaks_hz
             if spec.keep_spectra:
                 spectra[channel] = scored.pass_spectra
+            if spec.pass_counts:
+                row.setdefault("by_passes", {})[channel] = {
+                    model: score_pass_counts(
+                        result,
+                        spec.scenario,
+                        channel,
+                        spec.estimator[channel],
+                        spec.methods,
+                        spec.pass_counts,
+                        model,
+                    )
+                    for model in spec.car_models
+                }
         if bag_writer is not None and bag_path is not None:
             bag_writer(result, spec.scenario, bag_path)
             row["bag"] = bag_path

@@ -1,5 +1,5 @@
 """Scoring one simulated run: each method's frequencies on each IMU channel, against the
-run's own model modes (what ``benchmarks/bench_estimator_quality.py`` measures).
+run's own model modes (what ``benchmarks/bench_estimator_channels.py`` measures).
 
 Methods (:data:`METHODS`), each fed the record as the ROS graph feeds the estimator node
 (:func:`sim_core.vbi.simulate.feed_crossing`: IMU at every sample, odometry at 50 Hz):
@@ -7,6 +7,8 @@ Methods (:data:`METHODS`), each fed the record as the ROS graph feeds the estima
 * ``estimator``: :class:`~sim_core.identify.tracker.OnlineEstimator` with the run's settings
   (default: ``EstimatorConfig.for_channel``, method ``welch``, the car removed);
 * ``no-cancel`` (vertical channel only): the same without the road cancellation;
+* ``no-wind`` (lateral channel only): the same without the wind compensation (the car's
+  response to the wind on its body left in; :mod:`sim_core.identify.wind_compensation`);
 * ``paper``: the paper's method, one FFT of one crossing's raw channel (method ``window``;
   "after N passes" is the N-th crossing alone: the method does not combine crossings);
 * ``SSI-cov``: pyOMA2's covariance-driven stochastic subspace identification on the same
@@ -18,6 +20,11 @@ Methods (:data:`METHODS`), each fed the record as the ROS graph feeds the estima
 Each method gives its frequencies after the first pass and after the last. The error of a
 mode is that of the nearest estimate, ``|f - f_mode| / f_mode`` (None when the method gave
 nothing), with the first two modes of the channel's kind in the run's model as truth.
+
+:func:`score_pass_counts` gives, for a list of pass counts N, each method's confirmed and
+tentative peaks after N passes, with the estimator's car model exact or perturbed
+(:mod:`sim_core.identify.nominal_car`); SSI-cov's two clusters count as confirmed (the
+method has no tentative peaks).
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sim_core.campaign.errors import RunError
+from sim_core.identify.nominal_car import CarModelTolerance, estimator_scenario
 from sim_core.identify.tracker import (
     CHANNEL_AXIS,
     CONTACT_MODEL,
@@ -41,7 +49,9 @@ from sim_core.identify.tracker import (
 )
 from sim_core.vbi.simulate import CrossingResult, feed_crossing
 
-METHODS: tuple[str, ...] = ("estimator", "no-cancel", "paper", "SSI-cov")
+METHODS: tuple[str, ...] = ("estimator", "no-cancel", "no-wind", "paper", "SSI-cov")
+#: The estimator's car model: the simulator's own, or perturbed (``CarModelTolerance()``).
+CAR_MODELS: tuple[str, ...] = ("exact", "perturbed")
 #: SSI-cov: the rate the stream is decimated to (Hz), block rows, highest model order.
 SSI_RATE_HZ = 20.0
 SSI_BLOCK_ROWS = 80
@@ -61,7 +71,9 @@ class ChannelSpec:
 
 
 SPECS: dict[str, ChannelSpec] = {
-    "lateral": ChannelSpec("lateral", "L", (0.3, 2.0), ("estimator", "paper", "SSI-cov")),
+    "lateral": ChannelSpec(
+        "lateral", "L", (0.3, 2.0), ("estimator", "no-wind", "paper", "SSI-cov")
+    ),
     "vertical": ChannelSpec(
         "vertical", "V", (0.2, 0.65), ("estimator", "no-cancel", "paper", "SSI-cov")
     ),
@@ -221,6 +233,9 @@ def score_channel(
         if method == "no-cancel":
             plain = OnlineEstimator.for_scenario(config.replace(cancel_roughness=False), scenario)
             found[method] = finals(feed_crossing(plain, result), passes)
+        elif method == "no-wind":
+            calm = OnlineEstimator.for_scenario(config.replace(wind_compensation=False), scenario)
+            found[method] = finals(feed_crossing(calm, result), passes)
         elif method == "paper":
             paper = OnlineEstimator.for_scenario(config.replace(method="window"), scenario)
             found[method] = finals(feed_crossing(paper, result), passes)
@@ -244,3 +259,68 @@ def score_channel(
         all_pass_peaks_hz=all_pass,
         pass_spectra=spectra,
     )
+
+
+def _peak_lists(estimate: Estimate) -> dict[str, list[float]]:
+    return {
+        "confirmed_hz": [p.frequency_hz for p in estimate.peaks if p.confirmed],
+        "tentative_hz": [p.frequency_hz for p in estimate.peaks if not p.confirmed],
+    }
+
+
+def score_pass_counts(
+    result: CrossingResult,
+    scenario: Any,
+    channel: str,
+    config: EstimatorConfig,
+    methods: tuple[str, ...],
+    pass_counts: tuple[int, ...],
+    car_model: str,
+) -> dict[str, dict[str, dict[str, list[float]]]]:
+    """method -> str(N) -> ``{"confirmed_hz": [...], "tentative_hz": [...]}`` after N passes.
+
+    The estimator's methods see the car through ``estimator_scenario`` (``car_model``
+    "perturbed": :class:`CarModelTolerance` defaults, drawn from the run's seed); the paper's
+    method uses no car model. After N passes: the N-th final estimate (the welch methods
+    combine passes 1..N; the paper's is the N-th crossing alone); SSI-cov pools the stable
+    poles of passes 1..N.
+
+    Raises:
+        RunError: a pass count above the run's passes, or too few final estimates.
+    """
+    spec = SPECS[channel]
+    passes = int(scenario.test_car.passes)
+    if any(n > passes or n < 1 for n in pass_counts):
+        raise RunError(f"pass counts {list(pass_counts)} outside the run's 1..{passes} passes")
+    tolerance = CarModelTolerance() if car_model == "perturbed" else None
+    believed = estimator_scenario(scenario, tolerance)
+    variants = {
+        "estimator": config,
+        "no-cancel": config.replace(cancel_roughness=False),
+        "no-wind": config.replace(wind_compensation=False),
+        "paper": config.replace(method="window"),
+    }
+    out: dict[str, dict[str, dict[str, list[float]]]] = {}
+    for method in (m for m in methods if m in spec.methods):
+        if method == "SSI-cov":
+            if not ssi_available():
+                raise RunError("SSI-cov needs pyoma2 (pip install pyoma-2==1.4.3)")
+            rate = 1.0 / float(np.median(np.diff(result.t_s)))
+            poles = [
+                ssi_poles(contact_stream(result, believed, channel, p, rate), rate, spec.band_hz)
+                for p in range(max(pass_counts))
+            ]
+            out[method] = {
+                str(n): {
+                    "confirmed_hz": ssi_estimates(np.concatenate(poles[:n])),
+                    "tentative_hz": [],
+                }
+                for n in pass_counts
+            }
+            continue
+        estimator = OnlineEstimator.for_scenario(variants[method], believed)
+        done = [e for e in feed_crossing(estimator, result) if e.final]
+        if len(done) < max(pass_counts):
+            raise RunError(f"{method}: {len(done)} final estimates for {passes} passes")
+        out[method] = {str(n): _peak_lists(done[n - 1]) for n in pass_counts}
+    return out

@@ -49,7 +49,7 @@ from typing import Any
 
 from sim_core import scenario as scenario_module
 from sim_core.campaign.errors import CampaignError
-from sim_core.campaign.scoring import METHODS, SPECS
+from sim_core.campaign.scoring import CAR_MODELS, METHODS, SPECS
 from sim_core.config import from_mapping
 from sim_core.errors import ConfigError
 from sim_core.identify.tracker import EstimatorConfig
@@ -59,7 +59,7 @@ TOP_KEYS = ("name", "description", "base", "grid", "score", "change")
 #: Grid axes in the order they appear in a run key (the seed comes first).
 AXES = ("speed_kmh", "wind_mps", "passes", "damage", "estimator")
 GRID_KEYS = ("seeds", *AXES)
-SCORE_KEYS = ("channels", "methods", "hit_fraction")
+SCORE_KEYS = ("channels", "methods", "hit_fraction", "pass_counts", "car_models")
 CHANGE_KEYS = ("reference", "window_fraction")
 DAMAGE_KEYS = ("lost_cables", "seed_offset")
 
@@ -77,6 +77,8 @@ class RunSpec:
         channels, methods: what is scored (methods a channel does not have are skipped).
         hit_fraction: relative error under which a mode counts as found.
         keep_spectra: keep each pass's averaged spectrum (a ``[change]`` campaign).
+        pass_counts: score the peaks after each of these pass counts too (``by_passes``).
+        car_models: the estimator's car models for ``pass_counts`` (exact, perturbed).
     """
 
     key: str
@@ -88,6 +90,8 @@ class RunSpec:
     methods: tuple[str, ...]
     hit_fraction: float
     keep_spectra: bool = False
+    pass_counts: tuple[int, ...] = ()
+    car_models: tuple[str, ...] = ("exact",)
 
     @property
     def run_id(self) -> str:
@@ -184,6 +188,17 @@ def _build(data: Mapping[str, Any], where: str, root: Path) -> Campaign:
     channels = _choices(score.get("channels", ["lateral"]), tuple(SPECS), where, "score.channels")
     methods = _choices(score.get("methods", ["estimator"]), METHODS, where, "score.methods")
     hit = _number(score.get("hit_fraction", 0.03), where, "score.hit_fraction", low=0.0)
+    pass_counts = tuple(
+        _integer(v, where, f"score.pass_counts[{i}]", low=1)
+        for i, v in enumerate(
+            _list(score["pass_counts"], where, "score.pass_counts")
+            if "pass_counts" in score
+            else []
+        )
+    )
+    car_models = _choices(
+        score.get("car_models", ["exact"]), CAR_MODELS, where, "score.car_models"
+    )
     seeds = _seeds(grid.get("seeds", [base.seed]), where)
     values: dict[str, list[Any]] = {}
     for axis, inclusive in (("speed_kmh", False), ("wind_mps", True)):
@@ -236,6 +251,8 @@ def _build(data: Mapping[str, Any], where: str, root: Path) -> Campaign:
                     methods=methods,
                     hit_fraction=hit,
                     keep_spectra=change is not None,
+                    pass_counts=pass_counts,
+                    car_models=car_models,
                 )
             )
     if not runs:
