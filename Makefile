@@ -25,7 +25,7 @@ PYTEST_ARGS ?=
 unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
 unexport AMENT_PREFIX_PATH
 
-.PHONY: setup test test-fast lint demo figures bag bench clean
+.PHONY: setup test test-fast lint demo figures bag bench clean js
 
 setup: $(SETUP_STAMP) $(IFACE_STAMP) $(TF2_STAMP)
 
@@ -53,6 +53,11 @@ $(TF2_STAMP): $(IFACE_STAMP) $(TF2_SRC)
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VPY) -m pip install --quiet \
 	  --disable-pip-version-check --no-build-isolation ./$(TF2_DIR)
 	touch $@
+
+# Foxglove's own decoding libraries (pinned in tests/js/package-lock.json), for the test that
+# decodes a bag with them (tests/ros/test_tf.py; skipped without them). Needs node and npm.
+js:
+	cd tests/js && npm ci --no-audit --no-fund
 
 lint: setup
 	$(VENV)/bin/ruff check sim_core ros2_pkgs/vbi_ros tests benchmarks
@@ -102,4 +107,4 @@ bench: setup
 	$(VPY) benchmarks/run_all.py
 
 clean:
-	rm -rf $(OUT) $(IFACE_DIR)/build $(TF2_DIR)/build .pytest_cache .ruff_cache
+	rm -rf $(OUT) $(IFACE_DIR)/build $(TF2_DIR)/build tests/js/node_modules .pytest_cache .ruff_cache

@@ -11,6 +11,8 @@ interpolated linearly and the rotation by slerp between the bracketing transform
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -22,12 +24,14 @@ from mcap_ros2.decoder import DecoderFactory
 from vbi_ros import names
 
 from sim_core import scenario as scenario_module
-from tests.conftest import run_to_end
+from tests.conftest import REPO, run_to_end
 
 # One recorded graph (about 15 s of wall time, mostly its start-up) for the module.
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 DURATION_S = 2.0
+#: Foxglove's decoding libraries, installed by ``make js`` (npm ci of tests/js/package-lock.json).
+JS = REPO / "tests" / "js"
 IMU_RATE_HZ = 200.0
 #: Decoded messages per topic: (log time, message) in log-time order.
 Messages = dict[str, list[tuple[int, Any]]]
@@ -200,3 +204,29 @@ def test_bridge_markers_draw_the_model(messages: Messages) -> None:
     assert by_ns["traffic"].points  # the traffic lane is full on the deck from the start
     # Published at 5 Hz of sim time (and once at start-up, before /clock).
     assert len(messages[names.BRIDGE_MARKERS]) >= DURATION_S * 5.0
+
+
+@pytest.mark.skipif(
+    shutil.which("node") is None or not (JS / "node_modules").is_dir(),
+    reason="Foxglove's decoding libraries are not installed (make js)",
+)
+def test_foxglove_s_own_libraries_decode_every_message(bag: Path, messages: Messages) -> None:
+    """@mcap/core, @foxglove/rosmsg and @foxglove/rosmsg2-serialization, as Foxglove uses them."""
+    files = [str(path) for path in sorted(bag.glob("*.mcap"))]
+    done = subprocess.run(
+        ["node", str(JS / "decode_bag.mjs"), *files],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    result = json.loads(done.stdout)
+    assert result["failures"] == 0
+    assert result["counts"] == {topic: len(found) for topic, found in messages.items()}
+    assert {
+        f"{names.MAP_FRAME}->{names.ODOM_FRAME}",
+        f"{names.ODOM_FRAME}->{names.BASE_FRAME}",
+        f"{names.BASE_FRAME}->{names.IMU_FRAME}",
+        f"{names.BASE_FRAME}->{names.ANEMOMETER_FRAME}",
+    } <= set(result["frames"])

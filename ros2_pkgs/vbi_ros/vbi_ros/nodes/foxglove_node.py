@@ -26,6 +26,7 @@ import functools
 import re
 import sys
 import threading
+from collections.abc import Callable
 from typing import Any
 
 import foxglove
@@ -47,8 +48,8 @@ from vbi_ros.parameters import ParameterError, declare_ranged
 DEFAULT_PORT = 8765
 #: Most queued messages of one topic relayed in one callback.
 _BURST = 64
-#: Wall period of the check that follows the clients' subscriptions, s.
-_FOLLOW_S = 0.05
+#: Longest wait for the server to stop at the node's end, s.
+_STOP_S = 1.0
 
 
 class _Subscribers(ServerListener):
@@ -58,22 +59,23 @@ class _Subscribers(ServerListener):
     def __init__(self) -> None:
         self._lock = threading.Lock()
         self._clients: dict[str, set[int]] = {}
-        self.changed = threading.Event()
+        #: Called (from the server's thread) after each change: wakes the node's executor.
+        self.notify: Callable[[], None] = lambda: None
 
     def on_subscribe(self, client: Any, channel: Any) -> None:
         with self._lock:
             self._clients.setdefault(channel.topic, set()).add(int(client.id))
-        self.changed.set()
+        self.notify()
 
     def on_unsubscribe(self, client: Any, channel: Any) -> None:
         with self._lock:
             self._clients.get(channel.topic, set()).discard(int(client.id))
-        self.changed.set()
+        self.notify()
 
-    def wanted(self) -> set[str]:
-        """The topics that at least one client subscribes to."""
+    def wanted(self) -> dict[str, frozenset[int]]:
+        """The topics that at least one client subscribes to, with those clients' ids."""
         with self._lock:
-            return {topic for topic, clients in self._clients.items() if clients}
+            return {topic: frozenset(ids) for topic, ids in self._clients.items() if ids}
 
 
 def relay_profile(offered: list[QoSProfile], depth: int) -> QoSProfile:
@@ -152,9 +154,13 @@ class FoxgloveNode(Node):
         self.relays: dict[str, Subscription] = {}
         self.ignored: set[str] = set()
         self._sim_time = False
+        #: Per relayed topic, the clients it was subscribed for.
+        self._served: dict[str, frozenset[int]] = {}
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery_s, self._discover, clock=steady)
-        self.create_timer(_FOLLOW_S, self._follow, clock=steady)
+        # A guard condition, triggered from the server's thread, runs _follow in the executor.
+        wake = self.create_guard_condition(self._follow)
+        self.listener.notify = wake.trigger
         self.get_logger().info(
             f"Foxglove WebSocket server on ws://{host}:{self.port} (Foxglove: Open connection, "
             "Foxglove WebSocket)"
@@ -197,13 +203,17 @@ class FoxgloveNode(Node):
             )
 
     def _follow(self) -> None:
-        """Subscribe in ROS to what the clients subscribe to, and only that."""
-        if not self.listener.changed.is_set():
-            return
-        self.listener.changed.clear()
-        wanted = self.listener.wanted() & set(self.channels)
-        for topic in sorted(set(self.relays) - wanted):
-            self.destroy_subscription(self.relays.pop(topic))
+        """Subscribe in ROS to what the clients subscribe to, and only that. A latched topic
+        that a new client subscribes to is subscribed anew, so that its publishers send their
+        last message again (an earlier client gets it twice)."""
+        clients = {t: ids for t, ids in self.listener.wanted().items() if t in self.channels}
+        wanted = set(clients)
+        for topic in sorted(set(self.relays)):
+            latched = self.relays[topic].qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+            newcomer = latched and not clients.get(topic, frozenset()) <= self._served[topic]
+            if topic not in wanted or newcomer:
+                self.destroy_subscription(self.relays.pop(topic))
+        self._served = clients
         if wanted and not self._sim_time:
             # The graph's clock only while something is relayed: its /clock subscription
             # alone takes every tick (hundreds per wall second as fast as possible).
@@ -231,8 +241,11 @@ class FoxgloveNode(Node):
             channel.log(bytes(message), log_time=now_ns)
 
     def close(self) -> None:
-        """Stop the server (its clients see the connection close)."""
-        self.server.stop()
+        """Stop the server (its clients see the connection close), waiting at most
+        ``_STOP_S``: the server's graceful close waits for a slow client to read its backlog."""
+        stopping = threading.Thread(target=self.server.stop, name="foxglove-stop", daemon=True)
+        stopping.start()
+        stopping.join(timeout=_STOP_S)
 
 
 def main(args: list[str] | None = None) -> int:
