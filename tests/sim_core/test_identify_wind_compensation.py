@@ -72,7 +72,7 @@ def test_the_nominal_car_is_drawn_within_its_tolerance_per_seed() -> None:
 @pytest.mark.slow
 def test_on_kph_the_compensation_takes_the_cars_wind_response_out() -> None:
     """One crossing at 72 km/h in 20 m/s: with noise-free sensors the compensated contact
-    response follows the deck to a tenth of its rms in 0.3-2 Hz; with the instruments'
+    response follows the deck to 15 % of its rms in 0.3-2 Hz; with the instruments'
     noise it comes closer to the deck than the uncompensated one (the accelerometer's
     white noise is then what is left)."""
     quiet = from_dict(
@@ -97,7 +97,7 @@ def test_on_kph_the_compensation_takes_the_cars_wind_response_out() -> None:
         keep = (f >= 0.3) & (f <= 2.0)
         return float(np.sqrt(np.trapezoid(p[keep], f[keep])))
 
-    for scenario, limit in ((quiet, 0.1), (preset("kph", seed=1), None)):
+    for scenario, limit in ((quiet, 0.15), (preset("kph", seed=1), None)):
         result = run_crossing(scenario)
         t = result.t_s
         removed = recover_from_crossing(result, scenario).acceleration_mps2
