@@ -312,6 +312,7 @@ def build_graph(
         "simulator_node": {
             "min_imu_subscribers": consumers,
             "min_gnss_subscribers": recorders,
+            "min_tf_subscribers": recorders,
             "min_clock_subscribers": recorders + executables.count("wind_node"),
         },
         "estimator_node": {"result_file": str(result_file)},

@@ -197,6 +197,14 @@ class SimulatorNode(Node):
             0,
             64,
         )
+        self.min_tf_subscribers = declare_ranged(
+            self,
+            "min_tf_subscribers",
+            0,
+            "start when this many reliable ones match /tf, /bridge/markers, /vehicle/anemometer",
+            0,
+            64,
+        )
         self.min_clock_subscribers = declare_ranged(
             self,
             "min_clock_subscribers",
@@ -402,6 +410,14 @@ class SimulatorNode(Node):
             (self.imu_pub, names.IMU, self.min_imu_subscribers),
             (self.odom_pub, names.ODOMETRY, self.min_imu_subscribers),
             (self.gnss_pub, names.GNSS_FIX, self.min_gnss_subscribers),
+            # The recorders' streams that no estimator reads: a bag has them from the start.
+            (self.tf_pub, names.TF, self.min_tf_subscribers),
+            (self.markers_pub, names.BRIDGE_MARKERS, self.min_tf_subscribers),
+            (
+                self.anemometer_pub,
+                names.VEHICLE_ANEMOMETER,
+                self.min_tf_subscribers if self.scenario.anemometer.enabled else 0,
+            ),
             (self.clock_pub, names.CLOCK, self.min_clock_subscribers),
         )
         for publisher, topic, count in wanted:
