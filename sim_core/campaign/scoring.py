@@ -9,7 +9,8 @@ Methods (:data:`METHODS`), each fed the record as the ROS graph feeds the estima
 * ``no-cancel`` (vertical channel only): the same without the road cancellation;
 * ``no-wind`` (lateral channel only): the same without the wind compensation (the car's
   response to the wind on its body left in; :mod:`sim_core.identify.wind_compensation`);
-* ``paper``: the paper's method, one FFT of one crossing's raw channel (method ``window``;
+* ``paper``: the paper's method, the two largest peaks of one FFT of one crossing's raw
+  channel (method ``window``, ``peak_count`` 2;
   "after N passes" is the N-th crossing alone: the method does not combine crossings);
 * ``SSI-cov``: pyOMA2's covariance-driven stochastic subspace identification on the same
   car-removed on-bridge stream (single channel, decimated to 20 Hz, 80 block rows, orders
@@ -237,7 +238,9 @@ def score_channel(
             calm = OnlineEstimator.for_scenario(config.replace(wind_compensation=False), scenario)
             found[method] = finals(feed_crossing(calm, result), passes)
         elif method == "paper":
-            paper = OnlineEstimator.for_scenario(config.replace(method="window"), scenario)
+            paper = OnlineEstimator.for_scenario(
+                config.replace(method="window", peak_count=2), scenario
+            )
             found[method] = finals(feed_crossing(paper, result), passes)
         elif method == "SSI-cov":
             if not ssi_available():
@@ -298,7 +301,8 @@ def score_pass_counts(
         "estimator": config,
         "no-cancel": config.replace(cancel_roughness=False),
         "no-wind": config.replace(wind_compensation=False),
-        "paper": config.replace(method="window"),
+        # the paper reads the two largest peaks of one crossing's FFT (Fig. 8)
+        "paper": config.replace(method="window", peak_count=2),
     }
     out: dict[str, dict[str, dict[str, list[float]]]] = {}
     for method in (m for m in methods if m in spec.methods):

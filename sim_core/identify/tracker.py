@@ -96,7 +96,13 @@ class EstimatorConfig(ConfigBase):
     hop_s: float = param(1.0, unit="s", doc="sim time between estimates", gt=0.0)
     band_low_hz: float = param(0.3, unit="Hz", doc="lower edge of the search band", ge=0.0)
     band_high_hz: float = param(2.0, unit="Hz", doc="upper edge of the search band", gt=0.0)
-    peak_count: int = param(2, doc="peaks reported per estimate", ge=1, le=16)
+    peak_count: int = param(
+        4,
+        doc="peaks reported per estimate (lateral: L1 and L2 among the car's and the other "
+        "modes' peaks; vertical: 2)",
+        ge=1,
+        le=16,
+    )
     pad_factor: int = param(8, doc="zero padding: FFT length >= pad_factor x record", ge=1, le=64)
     bridge_start_m: float = param(0.0, unit="m", doc="station where the deck begins (map x)")
     bridge_end_m: float = param(510.0, unit="m", doc="station where the deck ends (map x)")
@@ -175,6 +181,7 @@ class EstimatorConfig(ConfigBase):
             "band_low_hz": 0.2,
             "band_high_hz": 0.65,
             "segment_s": VERTICAL_SEGMENT_S,
+            "peak_count": 2,
         }
         values.update(overrides)
         return cls(**values)

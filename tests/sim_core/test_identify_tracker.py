@@ -48,8 +48,9 @@ def run(estimator: OnlineEstimator, imu_first: bool, data=None):
     return out
 
 
-WINDOW = EstimatorConfig(method="window")
-WELCH = EstimatorConfig(remove_vehicle=False)
+# Two tones: two peaks reported (the default of four would add noise peaks, tentative).
+WINDOW = EstimatorConfig(method="window", peak_count=2)
+WELCH = EstimatorConfig(remove_vehicle=False, peak_count=2)
 
 
 def test_final_estimate_of_a_crossing_finds_both_tones() -> None:
