@@ -19,6 +19,9 @@ TF2_SRC := $(wildcard $(TF2_DIR)/msg/*.msg) $(TF2_DIR)/CMakeLists.txt \
 OUT ?= out
 RTF ?= 0
 PYTEST_ARGS ?=
+# Test processes (pytest-xdist): the ROS tests spend most of their time waiting on the graph,
+# so two share the CI's two cores well; PYTEST_JOBS=0 runs the suite in one process.
+PYTEST_JOBS ?= 2
 
 # A flag of the ROS wheels' bootstrapper, set in every Python process of a venv that has them:
 # inherited by our venv's interpreter it would skip setting the library path.
@@ -65,10 +68,10 @@ lint: setup
 	$(VENV)/bin/mypy
 
 test: setup lint
-	$(VPY) -m pytest $(PYTEST_ARGS)
+	$(VPY) -m pytest -n $(PYTEST_JOBS) $(PYTEST_ARGS)
 
 test-fast: setup
-	$(VPY) -m pytest -m "not slow" $(PYTEST_ARGS)
+	$(VPY) -m pytest -n $(PYTEST_JOBS) -m "not slow" $(PYTEST_ARGS)
 
 # The demo's graph hears only this host unless the caller says otherwise.
 demo figures bag: export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
