@@ -59,6 +59,9 @@ from sim_core.campaign import Campaign, load  # noqa: E402
 from sim_core.campaign.execute import run_campaign  # noqa: E402
 from sim_core.campaign.scoring import ssi_available  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_estimator_channels import progress  # noqa: E402
+
 CAMPAIGN = Path(__file__).resolve().parent.parent / "campaigns" / "estimator_wind.toml"
 PASS_COUNTS = (1, 2, 5, 10, 20)
 #: A confirmed peak within this fraction of a mode detects it (vbi_ros.results.MATCH_FRACTION).
@@ -319,12 +322,6 @@ def figure(
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def progress(done: int, total: int, failed: int) -> None:
-    """One line per finished run on stderr."""
-    extra = f", {failed} failed" if failed else ""
-    print(f"  {done}/{total} runs{extra}", file=sys.stderr, flush=True)
 
 
 def main(argv: Sequence[str] | None = None) -> None:

@@ -169,6 +169,24 @@ def contact_stream(
     )
 
 
+def pass_poles(
+    result: CrossingResult, scenario: Any, channel: str, passes: int
+) -> list[NDArray[np.float64]]:
+    """SSI-cov's stable poles in the channel's band, for each of the first ``passes`` passes.
+
+    Raises:
+        RunError: pyoma2 is not installed.
+    """
+    if not ssi_available():
+        raise RunError("SSI-cov needs pyoma2 (pip install pyoma-2==1.4.3)")
+    rate = 1.0 / float(np.median(np.diff(result.t_s)))
+    band = SPECS[channel].band_hz
+    return [
+        ssi_poles(contact_stream(result, scenario, channel, p, rate), rate, band)
+        for p in range(passes)
+    ]
+
+
 def channel_modes(result: CrossingResult, channel: str) -> list[float]:
     """The first two modes of the channel's kind in the run's model, Hz (fewer if the model
     has fewer)."""
@@ -243,13 +261,7 @@ def score_channel(
             )
             found[method] = finals(feed_crossing(paper, result), passes)
         elif method == "SSI-cov":
-            if not ssi_available():
-                raise RunError("SSI-cov needs pyoma2 (pip install pyoma-2==1.4.3)")
-            rate = 1.0 / float(np.median(np.diff(result.t_s)))
-            poles = [
-                ssi_poles(contact_stream(result, scenario, channel, p, rate), rate, spec.band_hz)
-                for p in range(passes)
-            ]
+            poles = pass_poles(result, scenario, channel, passes)
             found[method] = (ssi_estimates(poles[0]), ssi_estimates(np.concatenate(poles)))
     kept = [m for m in methods if m in found]
     return ChannelScore(
@@ -307,13 +319,7 @@ def score_pass_counts(
     out: dict[str, dict[str, dict[str, list[float]]]] = {}
     for method in (m for m in methods if m in spec.methods):
         if method == "SSI-cov":
-            if not ssi_available():
-                raise RunError("SSI-cov needs pyoma2 (pip install pyoma-2==1.4.3)")
-            rate = 1.0 / float(np.median(np.diff(result.t_s)))
-            poles = [
-                ssi_poles(contact_stream(result, believed, channel, p, rate), rate, spec.band_hz)
-                for p in range(max(pass_counts))
-            ]
+            poles = pass_poles(result, believed, channel, max(pass_counts))
             out[method] = {
                 str(n): {
                     "confirmed_hz": ssi_estimates(np.concatenate(poles[:n])),
