@@ -9,7 +9,8 @@ ENV PYTHONUNBUFFERED=1 \
     PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1
 
-# cmake, g++ and make build ros2_pkgs/vbi_interfaces (the custom messages) through pip:
+# cmake, g++ and make build ros2_pkgs/vbi_interfaces (the custom messages) and ros2_pkgs/tf2_msgs
+# (no wheel) through pip:
 # --no-install-recommends would otherwise leave out make, cmake's build tool here.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends cmake g++ make \
@@ -24,8 +25,9 @@ COPY . .
 RUN python -m pip install pip==25.3 \
     && python -m pip install '.[interfaces-build]' \
     && python -m pip install --no-build-isolation ./ros2_pkgs/vbi_interfaces \
-    && rm -rf build ros2_pkgs/vbi_interfaces/build \
-    && python -c 'import rclpy, vbi_interfaces.msg' \
+    && python -m pip install --no-build-isolation ./ros2_pkgs/tf2_msgs \
+    && rm -rf build ros2_pkgs/vbi_interfaces/build ros2_pkgs/tf2_msgs/build \
+    && python -c 'import rclpy, vbi_interfaces.msg, tf2_msgs.msg' \
     && vbi modes --count 1 --quiet
 
 # A non-root user; bags go to /bags (the compose file's volume).

@@ -6,7 +6,8 @@
 # bag. The bag is in the volume "bags": docker compose -f docker/compose.yaml cp recorder:/bags out/
 # Settings: ROS_DOMAIN_ID (default 0), VBI_PRESET (kph, yang2004), VBI_REAL_TIME_FACTOR (1.0 =
 # live, 0.0 = as fast as possible), VBI_DURATION_S (0.0 = until the car has left the deck); the
-# last two are ROS doubles: write 0.0, not 0.
+# last two are ROS doubles: write 0.0, not 0; VBI_FOXGLOVE_HOST, VBI_FOXGLOVE_PORT (the foxglove
+# service's address inside its container, 0.0.0.0:8765).
 name: vbi
 
 x-node: &node
@@ -57,12 +58,21 @@ services:
       - -p
       - channel:=vertical
 
+  foxglove: # the graph served to Foxglove on ws://127.0.0.1:8765 of the host (vbi launch --foxglove)
+    <<: *node
+    entrypoint: [python, -m, vbi_ros.nodes.foxglove_node]
+    # Inside its container it listens on every interface; the host publishes the port on its
+    # loopback only.
+    command:
+      [--ros-args, -p, "host:=${VBI_FOXGLOVE_HOST:-0.0.0.0}", -p, "port:=${VBI_FOXGLOVE_PORT:-8765}"]
+    ports: ["127.0.0.1:8765:8765"]
+
   simulator:
     <<: *node
     entrypoint: [python, -m, vbi_ros.nodes.simulator_node]
     # It waits for the subscribers `vbi launch --record --vertical` makes it wait for: the two
-    # estimators' and the recorder's on the IMU and odometry, the recorder's on GNSS, the
-    # recorder's and the wind node's on /clock.
+    # estimators' and the recorder's on the IMU and odometry, the recorder's on GNSS, /tf,
+    # /bridge/markers and /vehicle/anemometer, the recorder's and the wind node's on /clock.
     command:
       - --ros-args
       - -p
@@ -76,10 +86,12 @@ services:
       - -p
       - min_gnss_subscribers:=1
       - -p
+      - min_tf_subscribers:=1
+      - -p
       - min_clock_subscribers:=2
       - -p
       - start_timeout_s:=120.0
-    depends_on: [recorder, wind, estimator, estimator_vertical]
+    depends_on: [recorder, wind, estimator, estimator_vertical, foxglove]
 
 networks:
   ros:

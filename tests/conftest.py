@@ -14,6 +14,41 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    """Compile the kernels into their on-disk cache once, before any test starts (in the
+    xdist controller, or the only process): on a fresh clone the first simulation compiles
+    them (about a minute), which would otherwise fall inside some test's wait for its
+    graph, and the test processes would compile them at the same time."""
+    if hasattr(config, "workerinput") or config.option.collectonly:
+        return
+    import hashlib
+    import tempfile
+
+    from sim_core.kernels import default_cache_dir
+
+    sources = sorted((REPO / "sim_core" / "kernels").glob("*.py"))
+    digest = hashlib.sha1(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
+    cache = Path(os.environ.get("NUMBA_CACHE_DIR") or default_cache_dir())
+    stamp = cache / f".vbi-warm-{digest}"
+    if stamp.exists():
+        return
+    with tempfile.TemporaryDirectory(prefix="vbi-kernels-") as out:
+        done = [
+            subprocess.run(
+                [
+                    *(sys.executable, "-m", "vbi_ros.cli.main", "simulate", "--preset", preset),
+                    *("--duration", "1.0", "--out", f"{out}/{preset}", "--quiet"),
+                ],
+                check=False,
+                capture_output=True,
+                cwd=REPO,
+            ).returncode
+            for preset in ("kph", "yang2004")
+        ]
+    if not any(done) and cache.is_dir():
+        stamp.touch()
+
+
 @pytest.fixture
 def ros_env() -> Iterator[dict[str, str]]:
     """Environment for a test graph that hears nothing but itself.

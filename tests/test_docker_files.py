@@ -155,25 +155,28 @@ def test_the_simulator_waits_for_the_subscribers_vbi_launch_makes_it_wait_for() 
     assert float(got["start_timeout_s"]) >= 30.0  # containers start slower than processes
 
 
-def _makefile_pip_steps() -> tuple[str, list[str], str]:
-    """(pip's pinned version, the project's extras, the interface folder) of ``make setup``."""
+def _makefile_pip_steps() -> tuple[str, list[str], str, str]:
+    """(pip's pinned version, the project's extras, the interface and the tf2_msgs folders)
+    of ``make setup``."""
     text = (REPO / "Makefile").read_text(encoding="utf-8")
     pip_pin = re.search(r"pip install .*\bpip==([\w.]+)", text)
     project = re.search(r"pip install .*-e '\.\[([\w,-]+)\]'", text)
     iface_dir = re.search(r"^IFACE_DIR := (\S+)", text, re.MULTILINE)
-    assert pip_pin and project and iface_dir, "the Makefile's setup steps changed shape"
+    tf2_dir = re.search(r"^TF2_DIR := (\S+)", text, re.MULTILINE)
+    assert pip_pin and project and iface_dir and tf2_dir, "the Makefile's setup steps changed"
     assert "--no-build-isolation ./$(IFACE_DIR)" in text
-    return pip_pin.group(1), project.group(1).split(","), iface_dir.group(1)
+    assert "--no-build-isolation ./$(TF2_DIR)" in text
+    return pip_pin.group(1), project.group(1).split(","), iface_dir.group(1), tf2_dir.group(1)
 
 
 def test_the_dockerfile_installs_as_make_setup_does() -> None:
     runs = _dockerfile_runs()
     assert runs[0] == "FROM python:3.11-slim"
-    assert PYPROJECT["project"]["requires-python"].startswith(">=3.11,<3.12")
+    assert PYPROJECT["project"]["requires-python"].startswith(">=3.11,")  # the image's 3.11
     apt = next(r for r in runs if "apt-get install" in r)
     for package in ("cmake", "g++", "make"):  # make: cmake's generator without ninja
         assert re.search(rf"\s{re.escape(package)}(\s|$)", apt), package
-    pip_version, extras, iface_dir = _makefile_pip_steps()
+    pip_version, extras, iface_dir, tf2_dir = _makefile_pip_steps()
     install = " ".join(r for r in runs if r.startswith("RUN") and "pip install" in r)
     commands = [shlex.split(c) for c in re.split(r"&&", install.removeprefix("RUN "))]
     pips = [c for c in commands if c[:4] == ["python", "-m", "pip", "install"]]
@@ -182,6 +185,7 @@ def test_the_dockerfile_installs_as_make_setup_does() -> None:
         # The image needs no dev tools, and a non-editable install.
         [".[" + ",".join(e for e in extras if e != "dev") + "]"],
         ["--no-build-isolation", f"./{iface_dir}"],
+        ["--no-build-isolation", f"./{tf2_dir}"],
     ]
     assert all(e in PYPROJECT["project"]["optional-dependencies"] for e in extras)
 
@@ -267,7 +271,14 @@ def test_the_compose_services_run_the_graph_as_processes(
     """Each service's entrypoint and command, started in compose's order (depends_on), then
     stopped as compose stops them (its stop_signal, within its grace): a complete bag."""
     services = _compose()["services"]
-    settings = {"VBI_REAL_TIME_FACTOR": "0.0", "VBI_DURATION_S": "2.0"}
+    # The foxglove service listens on loopback here, on a free port (in its container: every
+    # interface, published on the host's loopback).
+    settings = {
+        "VBI_REAL_TIME_FACTOR": "0.0",
+        "VBI_DURATION_S": "2.0",
+        "VBI_FOXGLOVE_HOST": "127.0.0.1",
+        "VBI_FOXGLOVE_PORT": "0",
+    }
     bags = tmp_path / "bags"
     bags.mkdir()
     order = [n for n in services if n != "simulator"] + ["simulator"]

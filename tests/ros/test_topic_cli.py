@@ -96,7 +96,7 @@ def test_list_echo_hz_and_param_on_a_live_talker(
     line = hz.wait_for(lambda text: text.startswith("average rate:"), "a rate")
     assert 25.0 < float(line.split(":")[1]) < 75.0, line  # 50 Hz on a busy machine
     hz.wait_for(lambda text: text.startswith("\tmin: ") and "window: " in text, "the spread")
-    assert hz.stop() == 0
+    assert hz.stop(grace_s=30.0) == 0  # rclpy and DDS close slowly on a loaded machine
 
 
 def test_rate_statistics_are_those_of_ros2_topic_hz() -> None:

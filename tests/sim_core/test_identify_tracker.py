@@ -8,6 +8,7 @@ import pytest
 
 from sim_core.errors import ConfigError
 from sim_core.identify.errors import IdentifyError
+from sim_core.identify.nominal_car import CarModelTolerance, estimator_scenario
 from sim_core.identify.tracker import EstimatorConfig, OnlineEstimator
 from sim_core.scenario import preset
 from sim_core.vbi.simulate import CrossingResult, run_crossing
@@ -189,10 +190,11 @@ def _final_peaks_hz(estimator: OnlineEstimator, result: CrossingResult) -> list[
 
 @pytest.mark.slow
 def test_removing_the_car_is_what_shows_the_first_lateral_mode_on_kph() -> None:
-    """Ten KPH crossings (seeds 1-10), one pass each: without the car removed, every final
-    peak is the car's own response (above 1 Hz) in every seed; with it removed, a final peak
-    lies within 5 % of the first lateral mode in some seeds (3 of 10 on the realistic model;
-    9 of 20 over seeds 1-20, docs/physics.md). One pass is not enough to read L1 reliably."""
+    """Ten KPH crossings (seeds 1-10), one pass each: without the car removed, the two largest
+    final peaks are the car's own response (above 1 Hz) in every seed; with it and its wind
+    load removed, through the estimator's own perturbed model of the car, a final peak lies
+    within 5 % of the first lateral mode in some seeds. How often, and how close, is the
+    Monte Carlo's to say (benchmarks/bench_estimator_quality.py, docs/estimator.md)."""
     scenario = preset("kph")
     found = 0
     for seed in range(1, 11):
@@ -200,8 +202,10 @@ def test_removing_the_car_is_what_shows_the_first_lateral_mode_on_kph() -> None:
         result = run_crossing(run)
         l1 = float(result.modal_frequencies_hz[np.array(result.modal_kinds) == "lateral"][0])
         config = EstimatorConfig(bridge_end_m=result.deck_length_m)
-        removed = _final_peaks_hz(OnlineEstimator.for_scenario(config, run), result)
-        raw = _final_peaks_hz(OnlineEstimator(config.replace(remove_vehicle=False)), result)
+        believed = estimator_scenario(run, CarModelTolerance())
+        removed = _final_peaks_hz(OnlineEstimator.for_scenario(config, believed), result)
+        raw_config = config.replace(remove_vehicle=False, peak_count=2)
+        raw = _final_peaks_hz(OnlineEstimator(raw_config), result)
         assert min(raw) > 1.0, (seed, raw)
         found += min(abs(f - l1) / l1 for f in removed) < 0.05
-    assert found >= 2
+    assert found >= 3

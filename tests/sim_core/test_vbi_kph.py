@@ -142,7 +142,8 @@ def test_kph_crossing_iterations_and_vertical_spectrum() -> None:
 @pytest.mark.slow
 def test_the_raw_spectrum_pairs_each_peak_with_its_nearest_mode() -> None:
     """The paper's raw single FFT of the car's lateral acceleration (``spectral_summary``):
-    each peak of 0.3-1 Hz is paired with the nearest lateral mode of the model. Whether the
+    each peak of 0.3-1 Hz is paired with the nearest lateral mode of the model when that
+    mode lies within 5 % of it, and with none otherwise (no error against a far mode). Whether the
     largest is L1 depends on the seed (on the realistic model: L1 within 5 % in 5 of 20
     seeds; most others peak at 0.9-1.0 Hz), which KPH_MODEL.md quotes; one seed proves
     nothing either way."""
@@ -154,8 +155,12 @@ def test_the_raw_spectrum_pairs_each_peak_with_its_nearest_mode() -> None:
     for peak in summary["lateral"]["peaks"]:
         assert 0.3 <= peak["frequency_hz"] <= 1.0
         nearest = lateral[np.argmin(np.abs(lateral - peak["frequency_hz"]))]
-        assert peak["model_hz"] == pytest.approx(nearest)
-        assert peak["relative_error"] == pytest.approx((peak["frequency_hz"] - nearest) / nearest)
+        error = (peak["frequency_hz"] - nearest) / nearest
+        if abs(error) <= 0.05:
+            assert peak["model_hz"] == pytest.approx(nearest)
+            assert peak["relative_error"] == pytest.approx(error)
+        else:
+            assert peak["model_hz"] is None and peak["relative_error"] is None
 
 
 @pytest.mark.slow

@@ -51,7 +51,7 @@ from zstandard import ZstdError
 from vbi_ros.bag import definitions
 from vbi_ros.bag import qos as bag_qos
 from vbi_ros.bag.errors import BagError, DefinitionError
-from vbi_ros.bag.tail import stop_at_zero_tail
+from vbi_ros.bag.tail import stop_at_zero_tail, zero_tail_start
 from vbi_ros.bag.writer import METADATA_FILE
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -379,7 +379,9 @@ class _McapFile:
         damaged: DamagedChunk | None = None
         try:
             with self.file_path.open("rb") as stream:
-                for record in StreamReader(stop_at_zero_tail(stream), emit_chunks=True).records:
+                tail = stop_at_zero_tail(stream)
+                tail_start = zero_tail_start(stream)
+                for record in StreamReader(tail, emit_chunks=True).records:
                     if profile is None and hasattr(record, "profile"):
                         profile = record.profile
                     inner: Iterable[Any] = [record]
@@ -390,6 +392,10 @@ class _McapFile:
                     damaged = None
                     if isinstance(record, Chunk):
                         self.compression = self.compression or record.compression
+                        if stream.tell() > tail_start:
+                            # The chunk runs into the zero-filled tail: torn, not changed.
+                            dropped = "the file ends inside a chunk (a zero-filled tail)"
+                            break
                         try:
                             inner = breakup_chunk(record, validate_crc=True)
                         except _DAMAGE as exc:
