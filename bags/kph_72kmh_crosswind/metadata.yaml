@@ -5,8 +5,30 @@ rosbag2_bagfile_information:
     nanoseconds: 35550000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 15485
+  message_count: 17781
   topics_with_message_count:
+  - topic_metadata:
+      name: /bridge/markers
+      type: visualization_msgs/msg/MarkerArray
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
+    message_count: 154
   - topic_metadata:
       name: /bridge/modes
       type: vbi_interfaces/msg/ModalFrequencies
@@ -96,6 +118,28 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_821509f7107924b0b5a13ec77c9ef1f5e3ae1f6d0a2dee5fa8e8abb10817be66
     message_count: 17
   - topic_metadata:
+      name: /tf
+      type: tf2_msgs/msg/TFMessage
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
+    message_count: 1530
+  - topic_metadata:
       name: /tf_static
       type: tf2_msgs/msg/TFMessage
       serialization_format: cdr
@@ -117,6 +161,28 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
     message_count: 1
+  - topic_metadata:
+      name: /vehicle/anemometer
+      type: geometry_msgs/msg/Vector3Stamped
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a
+    message_count: 612
   - topic_metadata:
       name: /vehicle/gnss/fix
       type: sensor_msgs/msg/NavSatFix
@@ -259,6 +325,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 35550000000
-    message_count: 15485
+    message_count: 17781
   custom_data: {}
   ros_distro: jazzy

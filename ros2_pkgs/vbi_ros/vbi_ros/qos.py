@@ -60,6 +60,18 @@ LATCHED = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 
+# /bridge/markers: latched (a late viewer gets the scene) but published at a few Hz, so the
+# writer keeps the last 50 (10 s of sim time at 5 Hz): a recorder that falls behind for a
+# moment still gets every one (a writer history of one overwrites what it has not yet
+# acknowledged, and the bag would differ from run to run). A late joiner receives those 50
+# and keeps the last.
+MARKERS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=50,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
 # /clock: reliable so that every step reaches the nodes that pace on it (rosbag2's player and
 # Gazebo use a reliable, keep-last clock too), with a history as deep as the IMU's, so that a
 # recorder behind by a few wall seconds of an as-fast-as-possible run still gets every tick (with

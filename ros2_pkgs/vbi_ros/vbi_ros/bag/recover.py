@@ -91,20 +91,46 @@ def reindex(path: str | Path, output: str | Path | None = None) -> ReindexResult
 _STAMP_FIRST = ("std_msgs/Header ", "builtin_interfaces/Time ")
 
 
-def _starts_with_stamp(definition: str) -> bool:
-    for line in definition.splitlines():
-        text = line.split("#", 1)[0].strip()
-        if text:
-            return text.startswith(_STAMP_FIRST)
-    return False
+def _first_field(text: str) -> str:
+    """The first field of a message definition (constants, ``TYPE NAME=VALUE``, are not
+    fields: they take no bytes)."""
+    for line in text.splitlines():
+        field = line.split("#", 1)[0].strip()
+        if field and "=" not in field:
+            return field
+    return ""
 
 
-def message_stamp_ns(data: bytes) -> int | None:
-    """The leading stamp of a little-endian CDR message, ns (None if it cannot be read)."""
-    if len(data) < 12 or data[1] != 0x01:  # encapsulation CDR_LE
+def stamp_offset(definition: str) -> int | None:
+    """Where a message's leading stamp begins in its CDR bytes: 4 (after the encapsulation)
+    when it begins with a ``Header`` or ``Time``; 8 (after the sequence's length too) when
+    its first field is an unbounded sequence of such messages (``tf2_msgs/TFMessage``,
+    ``visualization_msgs/MarkerArray``: the first element's stamp); None otherwise."""
+    sections = definition.split("=" * 80)
+    first = _first_field(sections[0])
+    if first.startswith(_STAMP_FIRST):
+        return 4
+    element = first.split(" ", 1)[0]
+    if not element.endswith("[]"):
         return None
-    sec = int.from_bytes(data[4:8], "little", signed=True)
-    nanosec = int.from_bytes(data[8:12], "little", signed=False)
+    name = element[:-2]
+    for section in sections[1:]:
+        header, _, body = section.strip().partition("\n")
+        declared = header.removeprefix("MSG: ")
+        if declared == name or declared.split("/")[-1] == name.split("/")[-1]:
+            return 8 if _first_field(body).startswith(_STAMP_FIRST) else None
+    return None
+
+
+def message_stamp_ns(data: bytes, offset: int = 4) -> int | None:
+    """The stamp at ``offset`` of a little-endian CDR message, ns (None if it cannot be
+    read, or a sequence's first element is missing)."""
+    if len(data) < offset + 8 or data[1] != 0x01:  # encapsulation CDR_LE
+        return None
+    if offset == 8 and int.from_bytes(data[4:8], "little") == 0:
+        return None
+    sec = int.from_bytes(data[offset : offset + 4], "little", signed=True)
+    nanosec = int.from_bytes(data[offset + 4 : offset + 8], "little", signed=False)
     if sec < 0 or nanosec >= 1_000_000_000:
         return None
     return sec * 1_000_000_000 + nanosec
@@ -121,7 +147,8 @@ def canonical_copy(
 
     A live recording logs each message at its receive time under ``/clock``, which varies with
     delivery order from run to run. The copy logs every message that begins with a stamp
-    (``Header`` or ``Time``) at that stamp, keeps the recorded log time of the others, and
+    (``Header`` or ``Time``, or a sequence of such messages such as ``/tf``: its first
+    element's; :func:`stamp_offset`) at that stamp, keeps the recorded log time of the others, and
     writes the messages sorted by (log time, topic, recorded order). Each message is decoded
     and encoded again (rosbags' CDR serializer, the bag's own schemas): rclpy's serializer
     leaves the alignment padding between fields (e.g. after a ``uint8``) uninitialised, so two
@@ -142,7 +169,8 @@ def canonical_copy(
     topics = sorted(
         (t for t in reader.topics.values() if t.name not in exclude_topics), key=lambda t: t.name
     )
-    stamped = {t.name for t in topics if _starts_with_stamp(t.definition)}
+    offsets = {t.name: stamp_offset(t.definition) for t in topics}
+    stamped = {name: offset for name, offset in offsets.items() if offset is not None}
     keep = {t.name for t in topics}
     decode = reader.decoder()
     store = reader.typestore()
@@ -153,7 +181,7 @@ def canonical_copy(
             continue
         t_ns = message.log_time_ns
         if message.topic in stamped:
-            stamp = message_stamp_ns(bytes(message.data))
+            stamp = message_stamp_ns(bytes(message.data), stamped[message.topic])
             t_ns = t_ns if stamp is None else stamp
         data = bytes(store.serialize_cdr(decode(message), msgtypes[message.topic]))
         rows.append((t_ns, message.topic, order, data))

@@ -266,7 +266,7 @@ class SimulatorNode(Node):
         self.anemometer_pub = self.create_publisher(
             Vector3Stamped, names.VEHICLE_ANEMOMETER, qos.SENSOR_PUBLISHER
         )
-        self.markers_pub = self.create_publisher(MarkerArray, names.BRIDGE_MARKERS, qos.LATCHED)
+        self.markers_pub = self.create_publisher(MarkerArray, names.BRIDGE_MARKERS, qos.MARKERS)
         if self.stream is not None:
             self.wind_sub = self.create_subscription(
                 WindField, names.WIND_FIELD, self._on_wind, qos.WIND_FIELD
