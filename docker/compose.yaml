@@ -71,8 +71,9 @@ services:
     <<: *node
     entrypoint: [python, -m, vbi_ros.nodes.simulator_node]
     # It waits for the subscribers `vbi launch --record --vertical` makes it wait for: the two
-    # estimators' and the recorder's on the IMU and odometry, the recorder's on GNSS, /tf,
-    # /bridge/markers and /vehicle/anemometer, the recorder's and the wind node's on /clock.
+    # estimators' and the recorder's on the IMU and odometry, the recorder's on GNSS, /tf and
+    # /bridge/markers, the lateral estimator's and the recorder's on /vehicle/anemometer, the
+    # recorder's and the wind node's on /clock.
     command:
       - --ros-args
       - -p
@@ -87,6 +88,8 @@ services:
       - min_gnss_subscribers:=1
       - -p
       - min_tf_subscribers:=1
+      - -p
+      - min_anemometer_subscribers:=2
       - -p
       - min_clock_subscribers:=2
       - -p

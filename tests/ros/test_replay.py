@@ -124,6 +124,7 @@ def _replayed_final_peaks(bag: Path, rate: float, env: dict[str, str]) -> list[f
             "--wait-for",
             names.IMU,
             names.ODOMETRY,
+            names.VEHICLE_ANEMOMETER,
             env=env,
         )
         assert play.returncode == 0, play.stderr[-3000:]

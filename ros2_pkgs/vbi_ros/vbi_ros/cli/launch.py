@@ -308,11 +308,28 @@ def build_graph(
         executables = [NODE_EXECUTABLES[name] for name in names]
     recorders = executables.count("recorder_node")
     consumers = recorders + executables.count("estimator_node")
+    # The lateral estimators read /vehicle/anemometer too (a vertical one does not).
+    if args.launch:
+        vertical = sum(
+            1
+            for spec in specs
+            if spec.executable == "estimator_node"
+            and (
+                spec.name == "estimator_vertical"
+                or any(
+                    isinstance(p, dict) and p.get("channel") == "vertical" for p in spec.parameters
+                )
+            )
+        )
+    else:
+        vertical = int("estimator_vertical" in names)
+    lateral = executables.count("estimator_node") - vertical
     defaults: dict[str, dict[str, Any]] = {
         "simulator_node": {
             "min_imu_subscribers": consumers,
             "min_gnss_subscribers": recorders,
             "min_tf_subscribers": recorders,
+            "min_anemometer_subscribers": recorders + lateral,
             "min_clock_subscribers": recorders + executables.count("wind_node"),
         },
         "estimator_node": {"result_file": str(result_file)},

@@ -201,7 +201,15 @@ class SimulatorNode(Node):
             self,
             "min_tf_subscribers",
             0,
-            "start when this many reliable ones match /tf, /bridge/markers, /vehicle/anemometer",
+            "start when this many reliable ones match /tf and /bridge/markers",
+            0,
+            64,
+        )
+        self.min_anemometer_subscribers = declare_ranged(
+            self,
+            "min_anemometer_subscribers",
+            0,
+            "start when this many reliable ones match /vehicle/anemometer (with the anemometer)",
             0,
             64,
         )
@@ -416,7 +424,7 @@ class SimulatorNode(Node):
             (
                 self.anemometer_pub,
                 names.VEHICLE_ANEMOMETER,
-                self.min_tf_subscribers if self.scenario.anemometer.enabled else 0,
+                self.min_anemometer_subscribers if self.scenario.anemometer.enabled else 0,
             ),
             (self.clock_pub, names.CLOCK, self.min_clock_subscribers),
         )
