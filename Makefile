@@ -59,15 +59,23 @@ $(TF2_STAMP): $(IFACE_STAMP) $(TF2_SRC)
 
 # Foxglove's own decoding libraries (pinned in tests/js/package-lock.json), for the test that
 # decodes a bag with them (tests/ros/test_tf.py; skipped without them). Needs node and npm.
-js:
-	cd tests/js && npm ci --no-audit --no-fund
+# Foxglove's own decoding libraries for tests/ros/test_tf.py (pinned in package-lock.json);
+# without npm the test says so and skips that check.
+JS_STAMP := tests/js/node_modules/.vbi-js
+
+js: $(JS_STAMP)
+
+$(JS_STAMP): tests/js/package.json tests/js/package-lock.json
+	@if command -v npm >/dev/null; then \
+	  cd tests/js && npm ci --no-audit --no-fund --loglevel=error && touch node_modules/.vbi-js; \
+	else echo "npm not found: the Foxglove decoding check of tests/ros/test_tf.py is skipped"; fi
 
 lint: setup
 	$(VENV)/bin/ruff check sim_core ros2_pkgs/vbi_ros tests benchmarks
 	$(VENV)/bin/ruff format --check sim_core ros2_pkgs/vbi_ros tests benchmarks
 	$(VENV)/bin/mypy
 
-test: setup lint
+test: setup lint js
 	$(VPY) -m pytest -n $(PYTEST_JOBS) $(PYTEST_ARGS)
 
 test-fast: setup
