@@ -96,9 +96,15 @@ class _Graph:
     services, rclpy's signal handlers not installed: Ctrl-C is a KeyboardInterrupt)."""
 
     def __init__(self) -> None:
+        import signal
+
         import rclpy
         from rclpy.signals import SignalHandlerOptions
 
+        # Ctrl-C (SIGINT) ends the command even when it was started with SIGINT ignored (a
+        # background job of a script, a test runner's worker): Python then installs no
+        # KeyboardInterrupt handler of its own.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         self.rclpy = rclpy
         rclpy.init(args=["vbi-topic"], signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(
