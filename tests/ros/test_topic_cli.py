@@ -62,7 +62,7 @@ def test_list_echo_hz_and_param_on_a_live_talker(
     talker.wait_for(lambda line: line == "talking", "the talker")
     hz = spawn(["-m", "vbi_ros.cli.main", "topic", "hz", "/test/imu"])
     runs = {
-        "list": vbi(ros_env, "topic", "list", "-t"),
+        "list": vbi(ros_env, "topic", "list", "-t", "--spin-time", "3"),
         "latched": vbi(ros_env, "topic", "echo", "/test/latched", "--once"),
         "field": vbi(ros_env, "topic", "echo", "/test/imu", "--once", "--field",
                      "linear_acceleration.z"),
