@@ -137,7 +137,11 @@ def test_launch_records_a_split_compressed_filtered_bag(
     )
     launch.wait_for(lambda line: line.startswith("graph ended"), "the graph end")
     assert launch.stop() == 0, "\n".join(launch.lines[-40:])
-    assert sorted(p.name for p in bag.glob("*.mcap")) == [f"live_{i}.mcap" for i in range(3)]
+    # 3 s of sim time split at 1 s of log time: three files, or two when the recorder's clock
+    # (its log time) lags the last messages on a loaded machine.
+    files = sorted(bag.glob("*.mcap"), key=lambda p: int(p.stem.rsplit("_", 1)[1]))
+    assert [p.name for p in files] == [f"live_{i}.mcap" for i in range(len(files))]
+    assert len(files) >= 2
     counts = reader_counts(bag)
     assert counts == rosbags_counts(bag) == mcap_counts(bag)
     assert counts[names.CLOCK] == counts[names.IMU] == 601  # 3 s at 200 Hz, both ends

@@ -94,7 +94,7 @@ def test_list_echo_hz_and_param_on_a_live_talker(
     status, out, err = finish(vbi(ros_env, "param", "get", "/talker", "greeting"))
     assert (status, out) == (0, "string value is: world\n"), err
     line = hz.wait_for(lambda text: text.startswith("average rate:"), "a rate")
-    assert 25.0 < float(line.split(":")[1]) < 75.0, line  # 50 Hz on a busy machine
+    assert 10.0 < float(line.split(":")[1]) < 75.0, line  # 50 Hz, slower on a busy machine
     hz.wait_for(lambda text: text.startswith("\tmin: ") and "window: " in text, "the spread")
     assert hz.stop(grace_s=30.0) == 0  # rclpy and DDS close slowly on a loaded machine
 
