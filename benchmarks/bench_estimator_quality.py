@@ -349,11 +349,12 @@ def main(argv: Sequence[str] | None = None) -> None:
         resume=args.resume,
         progress=progress,
     )
-    failed = [r for r in done.rows if r["status"] != "ok"]
+    rows = list(done.rows.values())
+    failed = [r for r in rows if r["status"] != "ok"]
     for row in failed:
         print(f"  run failed: {row['key']}: {row['error']}")
-    stats = statistics(done.rows, lateral_modes_hz())
-    seeds = len(done.rows) - len(failed)
+    stats = statistics(rows, lateral_modes_hz())
+    seeds = len(rows) - len(failed)
     print("\n".join(report(stats, seeds)))
     if args.figure is not None and stats:
         figure(stats, seeds, args.figure)
