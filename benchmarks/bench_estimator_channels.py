@@ -210,6 +210,29 @@ def progress(done: int, total: int, failed: int) -> None:
     print(f"  {done}/{total} runs{extra}", file=sys.stderr, flush=True)
 
 
+def ssi_checked() -> bool:
+    """Whether pyOMA2 is there (a line says so when it is not)."""
+    if ssi_available():
+        return True
+    print("pyoma2 is not installed: the SSI-cov rows are skipped (pip install pyoma-2==1.4.3)")
+    return False
+
+
+def run_on_dask(campaign: Campaign, args: argparse.Namespace, prefix: str) -> tuple[Any, Path]:
+    """Run ``campaign`` with the options ``--out`` (default: a new temporary folder named
+    ``prefix``...), ``--scheduler``, ``--jobs`` and ``--resume``; its result and folder."""
+    out = args.out or Path(tempfile.mkdtemp(prefix=prefix))
+    done = run_campaign(
+        campaign,
+        out,
+        scheduler=args.scheduler,
+        workers=max(args.jobs, 1),
+        resume=args.resume,
+        progress=progress,
+    )
+    return done, out
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the options, run the campaign and print one table per speed and wind."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
@@ -247,19 +270,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         help="write the first group's figure here (one per channel: PATH, PATH_vertical)",
     )
     args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
-    with_ssi = ssi_available()
-    if not with_ssi:
-        print("pyoma2 is not installed: the SSI-cov rows are skipped (pip install pyoma-2==1.4.3)")
-    campaign = campaign_for(args, with_ssi)
-    out = args.out or Path(tempfile.mkdtemp(prefix="bench_estimator_channels_"))
-    done = run_campaign(
-        campaign,
-        out,
-        scheduler=args.scheduler,
-        workers=max(args.jobs, 1),
-        resume=args.resume,
-        progress=progress,
-    )
+    campaign = campaign_for(args, ssi_checked())
+    done, out = run_on_dask(campaign, args, "bench_estimator_channels_")
     road = args.road_class or preset("kph").road.roughness_class
     figure_path = args.figure
     for group in cells(campaign, done.rows).values():

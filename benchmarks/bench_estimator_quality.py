@@ -47,7 +47,6 @@ for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import sys  # noqa: E402
-import tempfile  # noqa: E402
 from collections.abc import Mapping, Sequence  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
@@ -56,11 +55,9 @@ import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 from sim_core.campaign import Campaign, load  # noqa: E402
-from sim_core.campaign.execute import run_campaign  # noqa: E402
-from sim_core.campaign.scoring import ssi_available  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_estimator_channels import progress  # noqa: E402
+from bench_estimator_channels import run_on_dask, ssi_checked  # noqa: E402
 
 CAMPAIGN = Path(__file__).resolve().parent.parent / "campaigns" / "estimator_wind.toml"
 PASS_COUNTS = (1, 2, 5, 10, 20)
@@ -336,19 +333,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--resume", action="store_true", help="continue the campaign in --out")
     parser.add_argument("--figure", type=Path, help="write the figure here (PNG)")
     args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
-    with_ssi = ssi_available()
-    if not with_ssi:
-        print("pyoma2 is not installed: the SSI-cov rows are skipped (pip install pyoma-2==1.4.3)")
-    campaign = campaign_for(args, with_ssi)
-    out = args.out or Path(tempfile.mkdtemp(prefix="bench_estimator_quality_"))
-    done = run_campaign(
-        campaign,
-        out,
-        scheduler=args.scheduler,
-        workers=max(args.jobs, 1),
-        resume=args.resume,
-        progress=progress,
-    )
+    campaign = campaign_for(args, ssi_checked())
+    done, out = run_on_dask(campaign, args, "bench_estimator_quality_")
     rows = list(done.rows.values())
     failed = [r for r in rows if r["status"] != "ok"]
     for row in failed:
