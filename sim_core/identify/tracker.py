@@ -76,8 +76,10 @@ from sim_core.identify.wind_compensation import compensate_wind, side_force_regr
 NS_PER_S = 1_000_000_000
 CHANNEL_AXIS = {"lateral": 1, "vertical": 2}
 #: How far (sim time) the IMU may run ahead of the last anemometer reading before the
-#: estimator stops holding IMU samples back for the wind record, ns.
-WIND_WAIT_NS = 2 * NS_PER_S
+#: estimator stops holding IMU samples back for the wind record, ns: a replay at 10 times
+#: real time on a busy machine delivers the anemometer up to a few wall seconds behind the
+#: IMU (2 s of sim time was not enough), while an anemometer that has stopped is given up on.
+WIND_WAIT_NS = 30 * NS_PER_S
 #: Window of one periodogram for the vertical channel (``EstimatorConfig.vertical``), s.
 VERTICAL_SEGMENT_S = 24.0
 
