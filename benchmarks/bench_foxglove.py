@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
-import os
 import socket
 import statistics
 import subprocess
@@ -26,9 +25,10 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
-from bench_graph import _DONE, expected_counts, recorded_counts
+from bench_graph import _DONE, expected_counts, graph_env, launch_command, recorded_counts
 
 PAIRS = 3
 DURATION_S = 15.0
@@ -40,36 +40,26 @@ def _free_port() -> int:
         return int(probe.getsockname()[1])
 
 
-def _launch(duration_s: float, bag: Path, port: int | None) -> subprocess.Popen[str]:
+def _factor(
+    duration_s: float, bag: Path, port: int | None, started: Callable[[], None] | None = None
+) -> float:
+    """The simulator's achieved factor of one recorded run (with the foxglove node on
+    ``port`` if given), on a domain of its own for the whole run; ``started`` is called
+    once the graph's process runs."""
     from domain_coordinator import domain_id
 
-    command = [
-        sys.executable,
-        "-m",
-        "vbi_ros.cli.main",
-        "launch",
-        "--preset",
-        "kph",
-        "--real-time-factor",
-        "0",
-        "--duration",
-        str(duration_s),
-        "--record",
-        str(bag),
-    ]
-    if port is not None:
-        command += ["--foxglove-port", str(port)]
+    extra = () if port is None else ("--foxglove-port", str(port))
     with domain_id() as domain:
-        env = dict(os.environ)
-        env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-        env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
-        return subprocess.Popen(
-            command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        proc = subprocess.Popen(
+            launch_command(0.0, duration_s, bag, *extra),
+            env=graph_env(domain),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
         )
-
-
-def _factor(proc: subprocess.Popen[str]) -> float:
-    out, err = proc.communicate(timeout=900)
+        if started is not None:
+            started()
+        out, err = proc.communicate(timeout=900)
     match = _DONE.search(out)
     if proc.returncode != 0 or match is None:
         raise RuntimeError(f"vbi launch failed ({proc.returncode}): {err[-500:]}")
@@ -125,7 +115,7 @@ def main(pairs: int = PAIRS, duration_s: float = DURATION_S) -> int:
         order = (None, _free_port()) if index % 2 == 0 else (_free_port(), None)
         for port in order:
             with tempfile.TemporaryDirectory(prefix="vbi-bench-foxglove-") as tmp:
-                factor = _factor(_launch(duration_s, Path(tmp) / "bag", port))
+                factor = _factor(duration_s, Path(tmp) / "bag", port)
             (without if port is None else with_foxglove).append(factor)
             label = "without foxglove" if port is None else "with --foxglove, no client"
             print(f"  pair {index + 1}: {label:>26s}: x{factor:.2f}", flush=True)
@@ -144,9 +134,7 @@ def main(pairs: int = PAIRS, duration_s: float = DURATION_S) -> int:
     viewer = threading.Thread(target=_slow_viewer, args=(port, stop, seen), daemon=True)
     with tempfile.TemporaryDirectory(prefix="vbi-bench-foxglove-") as tmp:
         bag = Path(tmp) / "bag"
-        proc = _launch(duration_s, bag, port)
-        viewer.start()
-        factor = _factor(proc)
+        factor = _factor(duration_s, bag, port, viewer.start)
         stop.set()
         viewer.join(timeout=10.0)
         counts, complete = recorded_counts(bag)

@@ -60,9 +60,11 @@ class Run:
         return self.simulated_s / max(self.wall_s - self.acknowledgements_s, 1e-9)
 
 
-def _run(real_time_factor: float, duration_s: float, record: Path | None = None) -> Run:
-    from domain_coordinator import domain_id
-
+def launch_command(
+    real_time_factor: float, duration_s: float, record: Path | None = None, *extra: str
+) -> list[str]:
+    """``vbi launch`` of the KPH graph for ``duration_s`` of sim time (recording to ``record``
+    if given; ``extra`` options after)."""
     command = [
         sys.executable,
         "-m",
@@ -77,12 +79,26 @@ def _run(real_time_factor: float, duration_s: float, record: Path | None = None)
     ]
     if record is not None:
         command += ["--record", str(record)]
+    return command + list(extra)
+
+
+def graph_env(domain: int) -> dict[str, str]:
+    """This process's environment for a graph on ``domain`` that hears only this host."""
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
+    return env
+
+
+def _run(real_time_factor: float, duration_s: float, record: Path | None = None) -> Run:
+    from domain_coordinator import domain_id
+
+    command = launch_command(real_time_factor, duration_s, record)
     with domain_id() as domain:
-        env = dict(os.environ)
-        env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-        env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
         start = time.perf_counter()
-        proc = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600)
+        proc = subprocess.run(
+            command, env=graph_env(domain), capture_output=True, text=True, timeout=600
+        )
         total = time.perf_counter() - start
     match = _DONE.search(proc.stdout)
     if proc.returncode != 0 or match is None:

@@ -350,6 +350,13 @@ def vector3_stamped_message(
     return msg
 
 
+def vector3_stamped_arrays(msg: Vector3Stamped) -> tuple[int, NDArray[np.float64]]:
+    """(t_ns, vector (3,)) of a Vector3Stamped message (the inverse of
+    :func:`vector3_stamped_message`)."""
+    v = msg.vector
+    return time_to_ns(msg.header.stamp), np.array([v.x, v.y, v.z])
+
+
 # -- the bridge in 3D (/bridge/markers) -------------------------------------------------------
 
 #: Marker namespaces of /bridge/markers (one marker each, id 0).

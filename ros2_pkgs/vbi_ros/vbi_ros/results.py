@@ -1,4 +1,4 @@
-"""JSON forms of estimates and modal ground truth, and the errors of one against the other:
+"""JSON forms of estimates and modal ground truth, and what an estimate may claim against it:
 one definition for the estimator node's result file, ``vbi identify`` and ``vbi launch``
 (times in s of the graph's clock)."""
 
@@ -55,35 +55,6 @@ def modes_dicts(msg: ModalFrequencies) -> list[dict[str, Any]]:
         }
         for m in msg.modes
     ]
-
-
-def errors_against_modes(
-    peaks_hz: Sequence[float], modes: list[dict[str, Any]], channel: str
-) -> list[dict[str, Any]]:
-    """Each peak against the nearest mode of the channel's kind (any kind if none), Hz and %.
-
-    ``modes`` are :func:`modes_dicts` rows; an empty list gives no rows.
-    """
-    if not modes:
-        return []
-    same_kind = [m for m in modes if m["kind"] == channel] or modes
-    out = []
-    for peak_hz in peaks_hz:
-        mode = min(same_kind, key=lambda m: abs(m["frequency_hz"] - peak_hz))
-        error = peak_hz - mode["frequency_hz"]
-        out.append(
-            {
-                "peak_hz": peak_hz,
-                "mode_index": mode["index"],
-                "mode_hz": mode["frequency_hz"],
-                "kind": mode["kind"],
-                "error_hz": error,
-                "error_percent": 100.0 * error / mode["frequency_hz"]
-                if mode["frequency_hz"]
-                else None,
-            }
-        )
-    return out
 
 
 #: A confirmed peak is an identified mode when a mode of the channel's kind lies within this

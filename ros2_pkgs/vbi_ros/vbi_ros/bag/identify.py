@@ -16,8 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from sim_core.identify.averaging import AveragedSpectrum
 from sim_core.identify.tracker import Estimate, EstimatorConfig, OnlineEstimator
 from vbi_ros import conversions, names
@@ -98,9 +96,7 @@ def identify(
             result.estimates += estimator.add_odometry(t_ns, msg.pose.pose.position.x)
             result.odometry_samples += 1
         elif raw.topic == anemometer_topic:
-            t_ns = conversions.time_to_ns(msg.header.stamp)
-            v = msg.vector
-            result.estimates += estimator.add_anemometer(t_ns, np.array([v.x, v.y, v.z]))
+            result.estimates += estimator.add_anemometer(*conversions.vector3_stamped_arrays(msg))
             result.anemometer_samples += 1
         else:
             result.model = str(msg.model)

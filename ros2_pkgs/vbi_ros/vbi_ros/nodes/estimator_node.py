@@ -25,7 +25,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
@@ -189,9 +188,9 @@ class EstimatorNode(Node):
 
     def _on_anemometer(self, msg: Vector3Stamped) -> None:
         for sample in queued(self.anemometer_sub, msg, _BURST):
-            t_ns = conversions.time_to_ns(sample.header.stamp)
-            v = sample.vector
-            self._publish(self.estimator.add_anemometer(t_ns, np.array([v.x, v.y, v.z])))
+            self._publish(
+                self.estimator.add_anemometer(*conversions.vector3_stamped_arrays(sample))
+            )
 
     def _on_odometry(self, msg: Odometry) -> None:
         for sample in queued(self.odometry_sub, msg, _BURST):
