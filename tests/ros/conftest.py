@@ -52,6 +52,17 @@ class Watched:
     def _alive(self) -> bool:
         return any(t.is_alive() for t in self._threads)
 
+    def exit_code(self, what: str) -> int:
+        """The code of a process that ends by itself (fails after WAIT_S, then stops it)."""
+        try:
+            self.proc.wait(timeout=WAIT_S)
+        except subprocess.TimeoutExpired:
+            self.stop()
+            pytest.fail(f"{what} did not end by itself; output:\n" + "\n".join(self.lines[-30:]))
+        for thread in self._threads:
+            thread.join(timeout=5.0)
+        return int(self.proc.returncode)
+
     def stop(self, first: signal.Signals = signal.SIGINT, grace_s: float = 10.0) -> int:
         """End the process by its PID: ``first``, then SIGTERM, then SIGKILL."""
         for sig in (first, signal.SIGTERM, signal.SIGKILL):

@@ -135,8 +135,9 @@ def test_launch_records_a_split_compressed_filtered_bag(
             *("--exclude-topics", *excluded),
         ]
     )
-    launch.wait_for(lambda line: line.startswith("graph ended"), "the graph end")
-    assert launch.stop() == 0, "\n".join(launch.lines[-40:])
+    # vbi launch ends by itself once the simulator is done: a SIGINT here would race its
+    # last words (and make it exit 130, "interrupted").
+    assert launch.exit_code("vbi launch") == 0, "\n".join(launch.lines[-40:])
     # 3 s of sim time split at 1 s of log time: three files, or two when the recorder's clock
     # (its log time) lags the last messages on a loaded machine.
     files = sorted(bag.glob("*.mcap"), key=lambda p: int(p.stem.rsplit("_", 1)[1]))
