@@ -100,17 +100,6 @@ def run_duration_s(scenario: Any, duration_s: float | None) -> float:
     return float(duration)
 
 
-def _traffic_count(traffic: Any, deck_length_m: float, duration_s: float) -> int:
-    """Vehicles of the stream that meet the deck (``simulate.traffic_starts_m``, counted)."""
-    spacing = traffic.spacing_m
-    reach = traffic.wheelbase_m
-    low = -traffic.speed_mps * duration_s - reach
-    high = deck_length_m + reach
-    first = math.ceil((low - traffic.phase_m) / spacing)
-    last = math.floor((high - traffic.phase_m) / spacing)
-    return max(0, last - first + 1)
-
-
 def _road_bytes(span_m: float, step_m: float) -> float:
     """One lane's profile: two tracks' FFT (a power of two) three times, and the table."""
     count = span_m / step_m + 1.0
@@ -184,10 +173,14 @@ def crossing_memory(
     vehicles = len(passes)
     traffic = scenario.traffic
     if traffic.enabled:
-        count = _traffic_count(traffic, deck, duration)
+        from sim_core.vbi.simulate import traffic_stream
+
+        stream = traffic_stream(traffic, deck, duration)
+        count = int(stream.starts_m.size)
         vehicles += count
         vehicle_bytes += count * VehicleModel.from_config(traffic).n_elements * row_bytes
-        span = traffic.speed_mps * duration + deck + 2.0 * (ROAD_MARGIN_M + traffic.wheelbase_m)
+        reach = 2.0 * (ROAD_MARGIN_M + traffic.wheelbase_m)
+        span = (stream.loop_m or traffic.speed_mps * duration + deck) + reach
         road += _road_bytes(span, scenario.road.sample_step_m)
     terms["road"] = road if scenario.road.enabled else 0.0
     terms["vehicles"] = vehicle_bytes

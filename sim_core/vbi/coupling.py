@@ -89,7 +89,8 @@ class _StepInputs:
     n_e) and the body wind loads (B, n_veh, 6), and these loads of all lanes ``loads_all``
     (B, sum n_veh, 6); deck gusts u, w (B, n_nodes) or None when the deck load has no
     batch form; the road's part of z = k r + c r', ``k elevation + c rate`` (B, P), flat
-    over the lanes.
+    over the lanes; per lane the vehicles whose ring slot holds a new vehicle from that
+    step on (B, n_veh), None for a lane without a ring, and whether any lane has one (B,).
     """
 
     first: int
@@ -107,6 +108,8 @@ class _StepInputs:
     deck_u: NDArray[np.float64] | None
     deck_w: NDArray[np.float64] | None
     road_z: NDArray[np.float64]
+    recycled: list[NDArray[np.bool_] | None]
+    any_recycled: NDArray[np.bool_]
 
     @property
     def last(self) -> int:
@@ -213,9 +216,17 @@ class CoupledSolver:
         dt = self.bridge.dt_s
         times = np.arange(first, last + 1, dtype=np.float64) * dt
         xs, ys, elevation, rate, loads = [], [], [], [], []
+        recycled: list[NDArray[np.bool_] | None] = []
+        any_recycled = np.zeros(times.size, dtype=np.bool_)
         for lane in self.lanes:
             group = lane.group
             x = group.positions_m(times)  # (B, n_veh)
+            if group.loop_m:
+                new = group.laps(times) != group.laps(times - dt)
+                recycled.append(new)
+                any_recycled |= new.any(axis=1)
+            else:
+                recycled.append(None)
             cx, cy = group.contact_points(times)  # (B, n_veh, n_e), (n_veh, n_e)
             xs.append(cx.reshape(times.size, -1))
             ys.append(cy.reshape(-1))
@@ -263,6 +274,8 @@ class CoupledSolver:
             None if deck_u is None else np.ascontiguousarray(deck_u, dtype=np.float64),
             None if deck_w is None else np.ascontiguousarray(deck_w, dtype=np.float64),
             np.ascontiguousarray(road_z),
+            recycled,
+            any_recycled,
         )
 
     def _row_weights(
@@ -435,6 +448,8 @@ class CoupledSolver:
                 dtype=np.float64,
             )
         block, r = self._inputs_at(k1)
+        if block.any_recycled[r]:
+            self._recycle(block, r)
         on_deck = block.on_deck[r]
         if self.table.dense:
             assert block.table is not None and block.table_row is not None
@@ -494,6 +509,19 @@ class CoupledSolver:
             self._update_cables()
             self._next_cable_update_s += cfg.cable_update_interval_s
         return StepReport(t1, iterations, residual)
+
+    def _recycle(self, block: _StepInputs, r: int) -> None:
+        """Set the vehicles that take a ring slot at the block's row r (the step's end) at
+        rest in static equilibrium on the road under them and in the wind of that instant.
+        They enter off the deck, where the contact rows are zero, so the bridge does not
+        see the replacement."""
+        for lane, new, elevation, load in zip(
+            self.lanes, block.recycled, block.elevation, block.loads, strict=True
+        ):
+            if new is None or not new[r].any():
+                continue
+            which = np.flatnonzero(new[r])
+            lane.group.set_static_vehicles(which, elevation[r][which], load[r][which])
 
     def _update_cables(self) -> None:
         model = self.bridge.model

@@ -129,22 +129,49 @@ def crossing_time_s(car: TestCarConfig, deck_length_m: float) -> float:
     return run_end_s(car, deck_length_m)
 
 
-def traffic_starts_m(
-    traffic: TrafficConfig, deck_length_m: float, duration_s: float
-) -> NDArray[np.float64]:
-    """Mass-centre stations at t = 0 of the stream's vehicles that meet the deck in the run.
+@dataclass(frozen=True)
+class TrafficStream:
+    """The traffic vehicles a run steps: their mass-centre stations at t = 0 (m) and, when
+    the run is long, the ring of stations their slots go round (``loop_m`` > 0; see
+    :class:`~sim_core.vehicle.model.VehicleGroup`)."""
 
-    The stream is ``phase + j * spacing`` for all integers j; a vehicle is kept if its
-    wheels are on [0, L] at some time in [0, duration].
+    starts_m: NDArray[np.float64]
+    loop_m: float
+    loop_start_m: float
+
+
+def traffic_stream(
+    traffic: TrafficConfig, deck_length_m: float, duration_s: float
+) -> TrafficStream:
+    """The vehicles of the stream that meet the deck in the run, in as few slots as needed.
+
+    The stream is ``phase + j * spacing + v t`` for all integers j. A vehicle matters from
+    ``approach_s`` before it reaches the deck until its wheels have left it: stations
+    ``[-v approach_s - wheelbase, L + wheelbase)``. If every vehicle whose wheels are on
+    [0, L] at some time in [0, duration] fits in the N slots of that window (rounded up to
+    whole spacings), they are all stepped from t = 0 and no slot is reused; otherwise the N
+    slots form a ring of N spacings ending at ``L + wheelbase``, and a vehicle driving out
+    of its far end is replaced by the stream's next one at its near end (at rest, in
+    static equilibrium). Either way the vehicles on and near the deck are the stream's at
+    every instant; the ring bounds the work of a long run (the 160 vehicles of a ten-pass
+    KPH run become 23).
     """
     spacing = traffic.spacing_m
     reach = traffic.wheelbase_m
-    travel = traffic.speed_mps * duration_s
-    low = -travel - reach  # must reach the deck by the end
-    high = deck_length_m + reach  # must not have left it at t = 0
-    j_min = int(np.ceil((low - traffic.phase_m) / spacing))
+    high = deck_length_m + reach  # past it, the rear wheels have left the deck
+    everyone_low = -traffic.speed_mps * duration_s - reach  # must reach the deck by the end
+    slots = int(np.ceil((traffic.speed_mps * traffic.approach_s + reach + high) / spacing))
     j_max = int(np.floor((high - traffic.phase_m) / spacing))
-    return traffic.phase_m + spacing * np.arange(j_min, j_max + 1, dtype=np.float64)
+    j_min = int(np.ceil((everyone_low - traffic.phase_m) / spacing))
+    if j_max - j_min + 1 <= slots:
+        starts = traffic.phase_m + spacing * np.arange(j_min, j_max + 1, dtype=np.float64)
+        return TrafficStream(starts, 0.0, 0.0)
+    loop_m = slots * spacing
+    loop_start_m = high - loop_m
+    # the stream's vehicles in [loop_start, high) at t = 0
+    j_first = int(np.ceil((loop_start_m - traffic.phase_m) / spacing))
+    starts = traffic.phase_m + spacing * np.arange(j_first, j_first + slots, dtype=np.float64)
+    return TrafficStream(starts, loop_m, loop_start_m)
 
 
 def wind_generator(scenario: Any) -> Any:
@@ -334,16 +361,18 @@ class CrossingSimulation:
         traffic_cfg: TrafficConfig = scenario.traffic
         self.n_traffic_vehicles = 0
         if traffic_cfg.enabled:
-            starts = traffic_starts_m(traffic_cfg, self.deck_length_m, self.duration_s)
-            if starts.size:
+            ring = traffic_stream(traffic_cfg, self.deck_length_m, self.duration_s)
+            if ring.starts_m.size:
                 group = VehicleGroup(
                     VehicleModel.from_config(traffic_cfg),
-                    start_x_m=starts,
+                    start_x_m=ring.starts_m,
                     speed_mps=traffic_cfg.speed_mps,
                     lane_offset_m=traffic_cfg.lane_offset_m,
                     dt_s=self.dt_s,
+                    loop_m=ring.loop_m,
+                    loop_start_m=ring.loop_start_m,
                 )
-                self.n_traffic_vehicles = int(starts.size)
+                self.n_traffic_vehicles = int(ring.starts_m.size)
                 lanes.append(
                     VehicleLane(
                         group,
@@ -601,11 +630,11 @@ def _road_for(
     scenario: Any, stream: str, groups: list[VehicleGroup], duration_s: float
 ) -> RoadProfile:
     """One lane's road profile, long enough for every wheel of ``groups`` over the run."""
-    ends = [g.contact_points(t)[0] for g in groups for t in (0.0, duration_s)]
+    ranges = [g.station_range_m(duration_s) for g in groups]
     return RoadProfile.generate(
         scenario.road,
-        x_min_m=float(min(x.min() for x in ends)) - _ROAD_MARGIN_M,
-        x_max_m=float(max(x.max() for x in ends)) + _ROAD_MARGIN_M,
+        x_min_m=min(low for low, _ in ranges) - _ROAD_MARGIN_M,
+        x_max_m=max(high for _, high in ranges) + _ROAD_MARGIN_M,
         track_width_m=groups[0].model.track_width_m,
         rng=scenario.rng(stream),
     )

@@ -125,8 +125,14 @@ class TrafficConfig(VehicleBodyConfig):
     Vehicles follow each other at a constant centre-to-centre spacing
     ``wheelbase_m + gap``, with the gap of the Taiwan MOTC rule ``(v_kmh - 20)`` m unless
     ``gap_m`` is given. The stream is infinite and periodic: a vehicle's mass centre is at
-    ``phase_m + j * spacing + speed * t`` for every integer j; the simulation keeps those
-    that are on or near the deck during the run.
+    ``phase_m + j * spacing + speed * t`` for every integer j. The simulation steps the
+    vehicles between ``approach_s`` of driving before the deck and the deck's far end: each
+    enters at rest in static equilibrium (the suspension's free transient decays in about
+    1 / (zeta omega) = 0.6 s for the default truck's bounce, 2.2 Hz at zeta = 0.12, so
+    ``approach_s`` leaves the response to the road and the wind stationary when it reaches
+    the deck), and the slot of a vehicle that has left the deck takes the next one
+    (``sim_core.vbi.simulate.traffic_stream``). The default 40 s exceeds a single crossing
+    of the KPH deck (30.6 s at 72 km/h), so such a run keeps every vehicle from t = 0.
     """
 
     enabled: bool = param(True, doc="run the traffic stream")
@@ -164,6 +170,16 @@ class TrafficConfig(VehicleBodyConfig):
     )
     phase_m: float = param(
         0.0, unit="m", doc="station of one vehicle's mass centre at t = 0 (sets the stream)"
+    )
+    approach_s: float = param(
+        40.0,
+        unit="s",
+        doc=(
+            "time a vehicle drives on the approach road before it reaches the deck; it "
+            "enters the simulation at rest that long before (in a longer run, it takes the "
+            "slot of a vehicle that has left the deck)"
+        ),
+        gt=0.0,
     )
 
     @property

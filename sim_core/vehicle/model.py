@@ -261,6 +261,14 @@ class VehicleGroup:
         heading: +1 drives toward map +x; -1 toward -x, the body turned about z (body x =
             map -x, body y = map -y): contact points mirror, and the lateral elements'
             map-y motion and force change sign in body axes (:attr:`element_sign`).
+        loop_m: 0 (default), or the length of a ring of stations ``[loop_start_m,
+            loop_start_m + loop_m)``: a vehicle that drives out of it at one end is replaced
+            by the next vehicle of a periodic stream entering at the other end (the mass
+            centre at ``loop_start_m + (start + v t - loop_start_m) mod loop_m``), which
+            starts at rest in static equilibrium (:meth:`laps` counts the replacements).
+            For a stream of spacing s, ``loop_m = N s`` keeps the N vehicles near the deck
+            instead of every vehicle the run ever meets.
+        loop_start_m: the ring's first station, m.
     """
 
     def __init__(
@@ -272,9 +280,15 @@ class VehicleGroup:
         lane_offset_m: float,
         dt_s: float,
         heading: int = 1,
+        loop_m: float = 0.0,
+        loop_start_m: float = 0.0,
     ) -> None:
         if heading not in (1, -1):
             raise VehicleError(f"heading = {heading!r} must be 1 or -1")
+        if not loop_m >= 0.0:
+            raise VehicleError(f"loop_m = {loop_m!r} must be >= 0")
+        self.loop_m = float(loop_m)
+        self.loop_start_m = float(loop_start_m)
         self.model = model
         self.heading = int(heading)
         #: Map component along each element's direction per unit of body component.
@@ -336,12 +350,38 @@ class VehicleGroup:
         """Signed speed along map x, m/s."""
         return self.heading * self.speed_mps
 
-    def positions_m(self, t_s: float | NDArray[np.float64]) -> NDArray[np.float64]:
-        """Mass-centre stations m at time t_s: (n_veh,), or (B, n_veh) for times (B,)."""
+    def _travelled_m(self, t_s: float | NDArray[np.float64]) -> NDArray[np.float64]:
+        """``start + v t``: (n_veh,), or (B, n_veh) for times (B,)."""
         t = np.asarray(t_s, dtype=np.float64)
         if t.ndim:
             return self.start_x_m[None, :] + self.velocity_mps * t.reshape(-1, 1)
         return self.start_x_m + self.velocity_mps * float(t)
+
+    def positions_m(self, t_s: float | NDArray[np.float64]) -> NDArray[np.float64]:
+        """Mass-centre stations m at time t_s: (n_veh,), or (B, n_veh) for times (B,)."""
+        x = self._travelled_m(t_s)
+        if self.loop_m:
+            return self.loop_start_m + np.mod(x - self.loop_start_m, self.loop_m)
+        return x
+
+    def laps(self, t_s: float | NDArray[np.float64]) -> NDArray[np.int64]:
+        """How many times each vehicle's slot has gone round the ring by t_s (shape of
+        :meth:`positions_m`); all zero without a ring. A change between two instants is a
+        replacement: the slot holds a new vehicle, to be set at rest."""
+        if not self.loop_m:
+            return np.zeros(np.shape(self._travelled_m(t_s)), dtype=np.int64)
+        x = self._travelled_m(t_s)
+        return np.floor((x - self.loop_start_m) / self.loop_m).astype(np.int64)
+
+    def station_range_m(self, duration_s: float) -> tuple[float, float]:
+        """The lowest and highest station any contact point reaches in [0, duration_s], m."""
+        offsets = self.heading * self.model.x_offset_m
+        if self.loop_m:
+            low, high = self.loop_start_m, self.loop_start_m + self.loop_m
+        else:
+            ends = self._travelled_m(np.array([0.0, duration_s]))
+            low, high = float(ends.min()), float(ends.max())
+        return low + float(offsets.min()), high + float(offsets.max())
 
     def contact_points(
         self, t_s: float | NDArray[np.float64]
@@ -353,13 +393,32 @@ class VehicleGroup:
         y = np.broadcast_to(self.lane_offset_m + h * self.model.y_offset_m, x.shape[-2:])
         return x, y
 
-    def set_static(self, contact: NDArray[np.float64], body_load: NDArray[np.float64]) -> None:
-        """Set q to static equilibrium for contact displacements (n_veh, n_e) m and body
-        loads (n_veh, 6), at rest: ``K q = A^T k r + Q``."""
+    def static_q(
+        self, contact: NDArray[np.float64], body_load: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Static equilibrium q (m, n) for contact displacements (m, n_e) m and body loads
+        (m, 6): ``K q = A^T k r + Q``."""
         m = self.model
         rhs = (contact * m.element_stiffness) @ m.body_vectors + body_load @ m.wind_map.T
-        q = np.asarray(np.linalg.solve(m.stiffness, rhs.T).T, dtype=np.float64)
+        return np.asarray(np.linalg.solve(m.stiffness, rhs.T).T, dtype=np.float64)
+
+    def set_static(self, contact: NDArray[np.float64], body_load: NDArray[np.float64]) -> None:
+        """Set q to static equilibrium for contact displacements (n_veh, n_e) m and body
+        loads (n_veh, 6), at rest (:meth:`static_q`)."""
+        q = self.static_q(contact, body_load)
         self.state = GroupState(q, np.zeros_like(q), np.zeros_like(q))
+
+    def set_static_vehicles(
+        self,
+        which: NDArray[np.intp],
+        contact: NDArray[np.float64],
+        body_load: NDArray[np.float64],
+    ) -> None:
+        """Set the vehicles ``which`` (m,) at rest in static equilibrium for their contact
+        displacements (m, n_e) and body loads (m, 6), in place (the state may be a view)."""
+        self.state.q[which] = self.static_q(contact, body_load)
+        self.state.v[which] = 0.0
+        self.state.a[which] = 0.0
 
     def trial(
         self,
