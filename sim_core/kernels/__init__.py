@@ -5,10 +5,11 @@ Modules:
     step: the bridge's Newmark increment, contact rows, the vehicles' closed-form step
         and the coupled step with its iteration on the contact forces.
     wind: quasi-steady buffeting forces on the deck nodes.
+    field: bilinear sampling of a gust field on its (time, station) grid.
     imu: the IMU's readings from the mount's kinematics.
 
 Each equation has one implementation, here; the Python classes (``BridgeSubsystem``,
-``VehicleGroup``, ``CoupledSolver``, ``ImuModel``) hold the arrays and call these. The
+``VehicleGroup``, ``CoupledSolver``, ``ImuModel``, ``SampledWindField``) hold the arrays and call these. The
 cache folder and the first-run message are described in :mod:`sim_core.kernels._jit`.
 """
 

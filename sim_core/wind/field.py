@@ -147,6 +147,7 @@ import numpy as np
 import scipy.fft
 from numpy.typing import ArrayLike, NDArray
 
+from sim_core.kernels import field as field_kernels
 from sim_core.wind.config import WindConfig
 from sim_core.wind.errors import WindInputError, WindTimeRangeError
 from sim_core.wind.spectra import Component, cell_variances, shear_velocity, spectrum
@@ -342,15 +343,16 @@ class SampledWindField:
                 f"wind asked for t in [{t.min():.6g}, {t.max():.6g}] s but the field holds "
                 f"[{self.t_start_s:.6g}, {self.t_end_s:.6g}] s"
             )
-        ti, tw = _bracket(self.t_s, t)
-        xi, xw = _bracket(self.x_m, x)
-        data = self._stack
-        value = (
-            (1.0 - tw) * (1.0 - xw) * data[:, ti, xi]
-            + (1.0 - tw) * xw * data[:, ti, xi + 1]
-            + tw * (1.0 - xw) * data[:, ti + 1, xi]
-            + tw * xw * data[:, ti + 1, xi + 1]
+        value = np.empty((3, t.size))
+        field_kernels.bilinear(
+            self.t_s,
+            self.x_m,
+            self._stack,
+            np.ascontiguousarray(t, dtype=np.float64).ravel(),
+            np.ascontiguousarray(x, dtype=np.float64).ravel(),
+            value,
         )
+        value = value.reshape(3, *t.shape)
         return WindSample(u=value[0], v=value[1], w=value[2])
 
     def velocity_map(self, t_s: ArrayLike, x_m: ArrayLike) -> FloatArray:
@@ -361,16 +363,6 @@ class SampledWindField:
         gust = self.sample(t_s, x_m)
         along = self.direction_sign * (self.mean_speed_mps + gust.u)
         return np.stack([gust.v, along, gust.w], axis=-1)
-
-
-def _bracket(grid: FloatArray, value: NDArray[np.float64]) -> tuple[NDArray[np.intp], FloatArray]:
-    """Left index and weight for linear interpolation on ``grid`` (clamped at its ends)."""
-    if grid.size == 1:
-        return np.zeros(value.shape, dtype=np.intp), np.zeros(value.shape)
-    clipped = np.clip(value, grid[0], grid[-1])
-    index = np.clip(np.searchsorted(grid, clipped, side="right") - 1, 0, grid.size - 2)
-    weight = (clipped - grid[index]) / (grid[index + 1] - grid[index])
-    return index, weight
 
 
 class SpectralWindGenerator:

@@ -383,6 +383,31 @@ def test_sample_is_bilinear_clamped_in_space_and_strict_in_time() -> None:
         )
 
 
+def test_sample_agrees_with_scipy_on_an_uneven_grid_and_keeps_the_shape() -> None:
+    """The compiled bilinear kernel (sim_core.kernels.field) against scipy's
+    RegularGridInterpolator, on uneven grids, at grid points, ends and inside cells."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    rng = np.random.default_rng(7)
+    t = np.cumsum(rng.uniform(0.02, 0.08, 40))
+    x = np.cumsum(rng.uniform(1.0, 9.0, 15)) - 30.0
+    u, v, w = (rng.normal(size=(t.size, x.size)) for _ in range(3))
+    field = SampledWindField(t_s=t, x_m=x, u_mps=u, v_mps=v, w_mps=w, mean_speed_mps=20.0)
+    times = np.concatenate([t[[0, 5, -1]], rng.uniform(t[0], t[-1], 60)]).reshape(7, 9)
+    stations = np.concatenate([x[[0, 3, -1]], rng.uniform(x[0], x[-1], 60)]).reshape(7, 9)
+    stations[0, :2] = [x[0] - 40.0, x[-1] + 5.0]  # clamped to the end stations
+    gust = field.sample(times, stations)
+    assert gust.u.shape == times.shape
+    points = np.stack([times.ravel(), np.clip(stations, x[0], x[-1]).ravel()], axis=-1)
+    for got, table in ((gust.u, u), (gust.v, v), (gust.w, w)):
+        expected = RegularGridInterpolator((t, x), table)(points).reshape(times.shape)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    one = SampledWindField(
+        t_s=t[:1], x_m=x, u_mps=u[:1], v_mps=v[:1], w_mps=w[:1], mean_speed_mps=20.0
+    )
+    np.testing.assert_allclose(one.sample(t[0], x[4]).u, u[0, 4])
+
+
 def _assert_acceptance(fields: list[SampledWindField], config: WindConfig) -> None:
     """The acceptance statistics over the seeds' fields: u over all of them, w over the first
     8 (variance within 5 %, PSD bands within 20 % from below 0.013 Hz to above 1.5 Hz,

@@ -1,0 +1,50 @@
+"""Bilinear sampling of a gust field tabulated on a (time, station) grid
+(``sim_core.wind.field.SampledWindField.sample``'s equations).
+
+A value at (t, x) is ``(1 - a)(1 - b) F[i, j] + (1 - a) b F[i, j + 1] + a (1 - b)
+F[i + 1, j] + a b F[i + 1, j + 1]`` with ``t_i <= t < t_{i+1}``, ``a = (t - t_i) /
+(t_{i+1} - t_i)`` and the same in x; a point outside a grid takes its end (clamped), and a
+grid of one sample has weight 0. The products and sums are taken in that order, as numpy
+evaluates the expression, so the kernel gives numpy's numbers bit for bit.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sim_core.kernels._jit import helper, kernel
+
+
+@helper
+def bracket(grid: Any, value: float) -> tuple[int, float]:
+    """Left index i and weight a of ``value`` on ``grid`` (clamped to its ends):
+    ``numpy.searchsorted(grid, v, side="right") - 1`` limited to [0, n - 2]."""
+    n = grid.size
+    if n == 1:
+        return 0, 0.0
+    clipped = min(max(value, grid[0]), grid[n - 1])
+    low, high = 0, n  # first index with grid[index] > clipped lies in [low, high]
+    while low < high:
+        middle = (low + high) // 2
+        if grid[middle] <= clipped:
+            low = middle + 1
+        else:
+            high = middle
+    index = min(max(low - 1, 0), n - 2)
+    return index, (clipped - grid[index]) / (grid[index + 1] - grid[index])
+
+
+@kernel
+def bilinear(t_grid: Any, x_grid: Any, stack: Any, t: Any, x: Any, out: Any) -> None:
+    """``out[c, p]`` (C, P): component c of ``stack`` (C, T, X) at the points (t[p], x[p])."""
+    for p in range(t.size):
+        i, a = bracket(t_grid, t[p])
+        j, b = bracket(x_grid, x[p])
+        w00 = (1.0 - a) * (1.0 - b)
+        w01 = (1.0 - a) * b
+        w10 = a * (1.0 - b)
+        w11 = a * b
+        for c in range(stack.shape[0]):
+            f = stack[c]
+            left = w00 * f[i, j] + w01 * f[i, j + 1]
+            out[c, p] = left + w10 * f[i + 1, j] + w11 * f[i + 1, j + 1]
