@@ -167,6 +167,11 @@ class ContactTable:
         index, value, on = self.row_arrays(x_m, y_m, component)
         return ContactRows(index, value, on, self.n, dense=self.dense)
 
+    def probe(self, y_m: NDArray[np.float64], component: NDArray[np.intp]) -> ContactProbe:
+        """Points (P,) at fixed lateral offsets and components, read at any stations
+        (:class:`ContactProbe`)."""
+        return ContactProbe(self, y_m, component)
+
     def row_arrays(
         self, x_m: NDArray[np.float64], y_m: NDArray[np.float64], component: NDArray[np.intp]
     ) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.bool_]]:
@@ -239,6 +244,53 @@ class ContactRows:
     @property
     def _kernel_index(self) -> NDArray[np.intp]:
         return _NO_INDEX if self.dense else np.ascontiguousarray(self.index, dtype=np.intp)
+
+
+class ContactProbe:
+    """Deck displacements at points (P,) of fixed lateral offsets and map components, at
+    stations that change: ``table.rows(x, y, component).gather(u)``, by the same kernels,
+    with the offset tables and buffers set up once (the ground truth under the test car,
+    read at every IMU sample)."""
+
+    def __init__(
+        self, table: ContactTable, y_m: NDArray[np.float64], component: NDArray[np.intp]
+    ) -> None:
+        self._table = table
+        self._y = np.ascontiguousarray(y_m, dtype=np.float64).ravel()
+        self._component = np.ascontiguousarray(component, dtype=np.intp).ravel()
+        count = self._y.size
+        if table.dense:
+            self._offsets, self._which = table.offset_rows((count,), self._y, self._component)
+            self._on = np.empty(count, dtype=np.bool_)
+            self._row = np.empty(count, dtype=np.intp)
+            self._weight = np.empty(count)
+            self._value = np.empty((count, table.n))
+            self._sign = np.ones(count)
+
+    def displacements(
+        self, x_m: NDArray[np.float64], u: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Displacements (P,) of the points at stations ``x_m`` (P,) for the state u."""
+        table = self._table
+        x = np.ascontiguousarray(x_m, dtype=np.float64).ravel()
+        if not table.dense:
+            return table.rows(x, self._y, self._component).gather(u)
+        step_kernels.row_weights(
+            x,
+            table.length_m,
+            table.step_m,
+            table.stations_m.size,
+            self._which,
+            self._on,
+            self._row,
+            self._weight,
+        )
+        step_kernels.interpolate_rows(
+            self._offsets, self._row, self._weight, self._on, self._sign, self._value
+        )
+        return step_kernels.gather_rows(  # type: ignore[no-any-return]
+            True, _NO_INDEX, self._value, self._on, np.ascontiguousarray(u, dtype=np.float64)
+        )
 
 
 class DeckLoadOperator:

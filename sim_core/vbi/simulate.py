@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from sim_core.identify.spectrum import amplitude_spectrum, find_peaks_in_band
 from sim_core.road.roughness import RoadProfile
-from sim_core.vbi.bridge import BridgeSubsystem, DeckModel
+from sim_core.vbi.bridge import BridgeSubsystem, ContactProbe, DeckModel
 from sim_core.vbi.budget import check_crossing_memory
 from sim_core.vbi.coupling import CoupledSolver, VehicleLane
 from sim_core.vbi.errors import VbiError
@@ -411,6 +411,8 @@ class CrossingSimulation:
         self._first_vertical = int(np.flatnonzero(self.car_model.direction == DIRECTION_Z)[0])
         lateral = np.flatnonzero(self.car_model.direction == DIRECTION_Y)
         self._first_lateral = int(lateral[0]) if lateral.size else -1
+        self._front_m = float(np.max(self.car_model.x_offset_m))
+        self._deck_probes: dict[int, ContactProbe] = {}  # car group -> its lane's probe
         self.step_index = 0
         self.initialised = False
         self.last_iterations = 0
@@ -481,12 +483,13 @@ class CrossingSimulation:
         """
         group, vehicle, _ = self._slot[self.current_pass.index]
         car = self.car_groups[group]
-        front_m = float(np.max(self.car_model.x_offset_m))
-        x = float(car.positions_m(self.t_s)[vehicle]) + car.heading * front_m
-        rows = self.solver.table.rows(
-            np.full(2, x), np.full(2, car.lane_offset_m), np.array([1, 2], dtype=np.intp)
-        )
-        lateral, vertical = rows.gather(self.bridge.state.u)
+        probe = self._deck_probes.get(group)
+        if probe is None:
+            probe = self._deck_probes[group] = self.solver.table.probe(
+                np.full(2, car.lane_offset_m), np.array([1, 2], dtype=np.intp)
+            )
+        x = float(car.positions_m(self.t_s)[vehicle]) + car.heading * self._front_m
+        lateral, vertical = probe.displacements(np.full(2, x), self.bridge.state.u)
         return float(lateral), float(vertical)
 
     def _sample(self) -> VehicleSample:
