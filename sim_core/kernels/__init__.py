@@ -9,8 +9,9 @@ Modules:
     imu: the IMU's readings from the mount's kinematics.
 
 Each equation has one implementation, here; the Python classes (``BridgeSubsystem``,
-``VehicleGroup``, ``CoupledSolver``, ``ImuModel``, ``SampledWindField``) hold the arrays and call these. The
-cache folder and the first-run message are described in :mod:`sim_core.kernels._jit`.
+``VehicleGroup``, ``CoupledSolver``, ``ImuModel``, ``SampledWindField``) hold the arrays
+and call these. The cache folder and the first-run message are described in
+:mod:`sim_core.kernels._jit`.
 """
 
 from sim_core.kernels._jit import MESSAGE, default_cache_dir
