@@ -16,9 +16,9 @@ from typing import Any
 
 import pytest
 
-from sim_core.campaign import CampaignError, load
+from sim_core.campaign import CampaignError, load, scoring
 from sim_core.campaign.execute import csv_columns, read_rows
-from sim_core.campaign.run import VOLATILE
+from sim_core.campaign.run import VOLATILE, execute_run
 from tests.test_cli import VBI, assert_one_line_error
 
 TINY = """
@@ -163,6 +163,38 @@ def test_pass_counts_and_car_models_are_checked(tmp_path: Path) -> None:
         path.write_text(f"[score]\n{extra}\n", encoding="utf-8")
         with pytest.raises(CampaignError, match=re.escape(message)):
             load(path)
+
+
+def test_a_run_feeds_each_estimator_variant_once(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With pass_counts, the row's estimator is by_passes' exact-model one (fed once), and
+    the paper's method, which has no car model, is fed once for both car models."""
+    path = write_campaign(tmp_path, seeds="[1]")
+    text = path.read_text(encoding="utf-8")
+    text = text.replace(
+        'methods = ["estimator", "paper"]', 'methods = ["estimator", "no-cancel", "paper"]'
+    )
+    path.write_text(
+        text + 'pass_counts = [1]\ncar_models = ["perturbed", "exact"]\n', encoding="utf-8"
+    )
+    fed: list[str] = []
+    feed = scoring.feed_crossing
+
+    def counted(estimator: Any, result: Any) -> list[Any]:
+        fed.append(estimator.config.method)
+        return feed(estimator, result)
+
+    monkeypatch.setattr(scoring, "feed_crossing", counted)
+    row = execute_run(load(path).runs[0]).row
+    assert row["status"] == "ok", row["error"]
+    # estimator and no-cancel for each car model, the paper's method once (not 1 + 3 + 3)
+    assert sorted(fed) == ["welch"] * 4 + ["window"]
+    exact = row["by_passes"]["vertical"]["exact"]
+    after_one = exact["estimator"]["1"]
+    found = sorted(after_one["confirmed_hz"] + after_one["tentative_hz"])
+    assert row["estimates_hz"]["vertical"]["estimator"] == {"first": found, "last": found}
+    assert row["by_passes"]["vertical"]["perturbed"]["paper"] == exact["paper"]
 
 
 def test_a_local_cluster_campaign_records_a_failing_run_and_resumes(tmp_path: Path) -> None:

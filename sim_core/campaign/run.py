@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from sim_core.campaign.scoring import score_channel, score_pass_counts
+from sim_core.campaign.scoring import Feeds, score_channel, score_pass_counts
 from sim_core.campaign.spec import RunSpec
 from sim_core.vbi.simulate import CrossingResult, run_crossing
 
@@ -83,6 +83,9 @@ def execute_run(
         row["simulate_s"] = result.wall_s
         row.update({"modes_hz": {}, "estimates_hz": {}, "errors": {}, "all_pass_peaks_hz": {}})
         for channel in spec.channels:
+            # each estimator variant is fed the record once: score_channel's estimator is
+            # by_passes' exact one, and the paper's method is the same for both car models
+            feeds = Feeds(result)
             scored = score_channel(
                 result,
                 spec.scenario,
@@ -91,6 +94,7 @@ def execute_run(
                 # with pass_counts, every method is scored in by_passes below
                 ("estimator",) if spec.pass_counts else spec.methods,
                 keep_spectra=spec.keep_spectra,
+                feeds=feeds,
             )
             row["modes_hz"][channel] = scored.modes_hz
             row["estimates_hz"][channel] = scored.estimates_hz
@@ -108,6 +112,7 @@ def execute_run(
                         spec.methods,
                         spec.pass_counts,
                         model,
+                        feeds=feeds,
                     )
                     for model in spec.car_models
                 }

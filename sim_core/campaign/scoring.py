@@ -26,6 +26,11 @@ nothing), with the first two modes of the channel's kind in the run's model as t
 tentative peaks after N passes, with the estimator's car model exact or perturbed
 (:mod:`sim_core.identify.nominal_car`); SSI-cov's two clusters count as confirmed (the
 method has no tentative peaks).
+
+Scoring reads only each crossing's final estimate. A :class:`Feeds` handed to both functions
+feeds each estimator variant the record once per run: :func:`score_channel`'s estimator is
+``score_pass_counts``'s exact-model one, and the paper's method, which uses no car model, is
+the same for both car models.
 """
 
 from __future__ import annotations
@@ -81,7 +86,9 @@ SPECS: dict[str, ChannelSpec] = {
 }
 
 
-def finals(estimates: list[Estimate], passes: int) -> tuple[list[float], list[float]]:
+def finals(
+    estimates: list[Estimate] | tuple[Estimate, ...], passes: int
+) -> tuple[list[float], list[float]]:
     """The peak frequencies (Hz) of the final estimates of the first and of the last pass.
 
     Raises:
@@ -94,6 +101,43 @@ def finals(estimates: list[Estimate], passes: int) -> tuple[list[float], list[fl
         [p.frequency_hz for p in done[0].peaks],
         [p.frequency_hz for p in done[passes - 1].peaks],
     )
+
+
+@dataclass(frozen=True)
+class Fed:
+    """What scoring keeps of one estimator variant fed one run's record.
+
+    Attributes:
+        finals: its final estimates, in order (one per crossing that gave one).
+        pass_spectra: its ``pass_spectra`` after the record (method welch with
+            ``combine_passes``; empty otherwise).
+    """
+
+    finals: tuple[Estimate, ...]
+    pass_spectra: tuple[Any, ...]
+
+
+class Feeds:
+    """Each estimator variant of one run fed its record once (:func:`feed_crossing`), kept
+    by settings and car model: the car model only counts for settings that remove the car
+    (``EstimatorConfig.removes_vehicle``), since only those take it from the scenario."""
+
+    def __init__(self, result: CrossingResult) -> None:
+        self.result = result
+        self._fed: dict[tuple[EstimatorConfig, str | None], Fed] = {}
+
+    def get(self, config: EstimatorConfig, scenario: Any, car_model: str = "exact") -> Fed:
+        """The variant ``config`` with the car of ``scenario`` (the ``car_model`` one the
+        estimator believes in: :func:`~sim_core.identify.nominal_car.estimator_scenario`),
+        fed the record on first use."""
+        key = (config, car_model if config.removes_vehicle else None)
+        fed = self._fed.get(key)
+        if fed is None:
+            estimator = OnlineEstimator.for_scenario(config, scenario)
+            estimates = feed_crossing(estimator, self.result)
+            fed = Fed(tuple(e for e in estimates if e.final), estimator.pass_spectra)
+            self._fed[key] = fed
+        return fed
 
 
 def ssi_available() -> bool:
@@ -230,8 +274,13 @@ def score_channel(
     methods: tuple[str, ...],
     *,
     keep_spectra: bool = False,
+    feeds: Feeds | None = None,
 ) -> ChannelScore:
     """Apply ``methods`` (those the channel has) to one channel of a run.
+
+    Args:
+        feeds: the run's estimator variants already fed (shared with
+            :func:`score_pass_counts`); default: fed here.
 
     Raises:
         RunError: a method gave fewer final estimates than the run has passes, SSI-cov is
@@ -242,24 +291,24 @@ def score_channel(
     modes = channel_modes(result, channel)
     if len(modes) < 2:
         raise RunError(f"the model has {len(modes)} {spec.kind} mode(s) among its modes: need 2")
-    estimator = OnlineEstimator.for_scenario(config, scenario)
-    estimates = feed_crossing(estimator, result)
-    first, last = finals(estimates, passes)
+    fed = Feeds(result) if feeds is None else feeds
+    estimator = fed.get(config, scenario)
+    first, last = finals(estimator.finals, passes)
     found: dict[str, tuple[list[float], list[float]]] = {"estimator": (first, last)}
-    all_pass = [p.frequency_hz for p in [e for e in estimates if e.final][-1].peaks]
-    spectra = tuple(estimator.pass_spectra) if keep_spectra else ()
+    all_pass = [p.frequency_hz for p in estimator.finals[-1].peaks]
+    spectra = estimator.pass_spectra if keep_spectra else ()
     for method in (m for m in methods if m in spec.methods and m != "estimator"):
         if method == "no-cancel":
-            plain = OnlineEstimator.for_scenario(config.replace(cancel_roughness=False), scenario)
-            found[method] = finals(feed_crossing(plain, result), passes)
-        elif method == "no-wind":
-            calm = OnlineEstimator.for_scenario(config.replace(wind_compensation=False), scenario)
-            found[method] = finals(feed_crossing(calm, result), passes)
-        elif method == "paper":
-            paper = OnlineEstimator.for_scenario(
-                config.replace(method="window", peak_count=2), scenario
+            found[method] = finals(
+                fed.get(config.replace(cancel_roughness=False), scenario).finals, passes
             )
-            found[method] = finals(feed_crossing(paper, result), passes)
+        elif method == "no-wind":
+            found[method] = finals(
+                fed.get(config.replace(wind_compensation=False), scenario).finals, passes
+            )
+        elif method == "paper":
+            paper = config.replace(method="window", peak_count=2)
+            found[method] = finals(fed.get(paper, scenario).finals, passes)
         elif method == "SSI-cov":
             poles = pass_poles(result, scenario, channel, passes)
             found[method] = (ssi_estimates(poles[0]), ssi_estimates(np.concatenate(poles)))
@@ -291,6 +340,8 @@ def score_pass_counts(
     methods: tuple[str, ...],
     pass_counts: tuple[int, ...],
     car_model: str,
+    *,
+    feeds: Feeds | None = None,
 ) -> dict[str, dict[str, dict[str, list[float]]]]:
     """method -> str(N) -> ``{"confirmed_hz": [...], "tentative_hz": [...]}`` after N passes.
 
@@ -299,6 +350,9 @@ def score_pass_counts(
     method uses no car model. After N passes: the N-th final estimate (the welch methods
     combine passes 1..N; the paper's is the N-th crossing alone); SSI-cov pools the stable
     poles of passes 1..N.
+
+    ``feeds``: the run's estimator variants already fed (shared with :func:`score_channel`
+    and between car models); default: fed here.
 
     Raises:
         RunError: a pass count above the run's passes, or too few final estimates.
@@ -309,6 +363,7 @@ def score_pass_counts(
         raise RunError(f"pass counts {list(pass_counts)} outside the run's 1..{passes} passes")
     tolerance = CarModelTolerance() if car_model == "perturbed" else None
     believed = estimator_scenario(scenario, tolerance)
+    fed = Feeds(result) if feeds is None else feeds
     variants = {
         "estimator": config,
         "no-cancel": config.replace(cancel_roughness=False),
@@ -328,8 +383,7 @@ def score_pass_counts(
                 for n in pass_counts
             }
             continue
-        estimator = OnlineEstimator.for_scenario(variants[method], believed)
-        done = [e for e in feed_crossing(estimator, result) if e.final]
+        done = fed.get(variants[method], believed, car_model).finals
         if len(done) < max(pass_counts):
             raise RunError(f"{method}: {len(done)} final estimates for {passes} passes")
         out[method] = {str(n): _peak_lists(done[n - 1]) for n in pass_counts}
