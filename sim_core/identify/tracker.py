@@ -51,6 +51,7 @@ times the support, a heuristic summary of the measures that decide the status.
 
 from __future__ import annotations
 
+from array import array
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
@@ -259,11 +260,21 @@ class Estimate:
 
 @dataclass
 class _Pass:
-    t_ns: list[int] = field(default_factory=list)
-    value: list[float] = field(default_factory=list)
-    gyro: list[tuple[float, float]] = field(default_factory=list)
-    x_m: list[float] = field(default_factory=list)
+    """The current crossing's on-bridge samples, in typed buffers (an estimate copies them
+    into arrays at C speed; a list of floats or of pairs converts a hundred times slower).
+    ``gyro`` holds (roll rate, pitch rate) pairs interleaved, only when the car is removed."""
+
+    t_ns: array[int] = field(default_factory=lambda: array("q"))
+    value: array[float] = field(default_factory=lambda: array("d"))
+    gyro: array[float] = field(default_factory=lambda: array("d"))
+    x_m: array[float] = field(default_factory=lambda: array("d"))
     last_hop_ns: int | None = None
+
+
+def _column(buffer: array[Any], dtype: type[np.generic], n: int, width: int = 1) -> NDArray[Any]:
+    """The first ``n`` rows of a buffer as a new array ((n,), or (n, width) interleaved)."""
+    out = np.frombuffer(buffer, dtype=dtype, count=n * width).copy()
+    return out.reshape(n, width) if width > 1 else out
 
 
 class OnlineEstimator:
@@ -306,6 +317,7 @@ class OnlineEstimator:
         self.mast_height_m = float(mast_height_m)
         self._axis = CHANNEL_AXIS[config.channel]
         self._averaging = config.averaging()
+        self._hop_ns = round(config.hop_s * NS_PER_S)
         self.reset()
 
     @classmethod
@@ -323,7 +335,7 @@ class OnlineEstimator:
 
     def reset(self) -> None:
         """Forget all samples and estimates (also done on a jump back in time)."""
-        self._pending: deque[tuple[int, float, tuple[float, float]]] = deque()
+        self._pending: deque[tuple[int, float, float, float]] = deque()
         self._odom: deque[tuple[int, float]] = deque()
         self._wind: deque[tuple[int, tuple[float, float, float]]] = deque()
         self._last_wind_ns: int | None = None
@@ -364,12 +376,14 @@ class OnlineEstimator:
         if self._last_imu_ns is not None and t_ns < self._last_imu_ns:
             self.reset()
         self._last_imu_ns = t_ns
-        gyro = (0.0, 0.0)
-        if self.vehicle is not None:
+        if self.vehicle is None:
+            self._pending.append((t_ns, float(specific_force_mps2[self._axis]), 0.0, 0.0))
+        else:
             if angular_velocity_rps is None:
                 raise IdentifyError("remove_vehicle needs the IMU's angular velocity")
-            gyro = (float(angular_velocity_rps[0]), float(angular_velocity_rps[1]))
-        self._pending.append((t_ns, float(specific_force_mps2[self._axis]), gyro))
+            rate = angular_velocity_rps
+            value = float(specific_force_mps2[self._axis])
+            self._pending.append((t_ns, value, float(rate[0]), float(rate[1])))
         return self._drain()
 
     def add_anemometer(self, t_ns: int, relative_body_mps: NDArray[np.float64]) -> list[Estimate]:
@@ -400,13 +414,6 @@ class OnlineEstimator:
                 self._wind.popleft()
         return out
 
-    def _waiting_for_wind(self, t_ns: int) -> bool:
-        """IMU sample ``t_ns`` waits for the anemometer (see :meth:`add_anemometer`)."""
-        last = self._last_wind_ns
-        if last is None or t_ns <= last:
-            return False
-        return self._last_imu_ns is None or self._last_imu_ns - last < WIND_WAIT_NS
-
     def _wind_record(self, t: NDArray[np.int64]) -> NDArray[np.float64] | None:
         """The anemometer interpolated to the stamps ``t`` (K, 3), or None when its readings
         do not cover them (to within one reading's spacing at either end)."""
@@ -433,69 +440,85 @@ class OnlineEstimator:
         self._odom.append((t_ns, float(x_m)))
         return self._drain()
 
-    def _station(self, t_ns: int) -> float | None:
-        while len(self._odom) >= 2 and self._odom[1][0] <= t_ns:
-            self._odom.popleft()
-        if not self._odom or t_ns < self._odom[0][0]:
-            return None
-        if len(self._odom) == 1:
-            return self._odom[0][1] if t_ns == self._odom[0][0] else None
-        (t0, x0), (t1, x1) = self._odom[0], self._odom[1]
-        return x0 + (x1 - x0) * (t_ns - t0) / (t1 - t0)
-
     def _drain(self) -> list[Estimate]:
+        """Analyse the pending IMU samples that odometry (and the anemometer, while it is
+        waited for) has reached: the hot path, one IMU sample at a time."""
         out: list[Estimate] = []
+        pending = self._pending
+        limit = self._last_odom_ns
+        if limit is None or not pending:
+            return out
+        # an IMU sample later than the last anemometer reading waits for it, unless the IMU
+        # is WIND_WAIT_NS ahead (neither stamp changes while draining)
+        wind = self._last_wind_ns
+        if wind is not None and wind < limit and not self._wind_given_up(wind):
+            limit = wind
         cfg = self.config
-        while self._pending and self._last_odom_ns is not None:
-            t_ns, value, gyro = self._pending[0]
-            if t_ns > self._last_odom_ns or self._waiting_for_wind(t_ns):
+        start_m, end_m = cfg.bridge_start_m, cfg.bridge_end_m
+        min_window_s = cfg.min_window_s
+        hop_ns = self._hop_ns
+        with_gyro = self.vehicle is not None
+        odom = self._odom
+        crossing = self._pass
+        while pending:
+            t_ns, value, roll_rate, pitch_rate = pending[0]
+            if t_ns > limit:
                 break
-            self._pending.popleft()
-            x = self._station(t_ns)
-            if x is None:  # before the first odometry sample: cannot be placed
-                continue
-            on_bridge = cfg.bridge_start_m <= x <= cfg.bridge_end_m
+            pending.popleft()
+            # the car's station at t_ns, odometry interpolated
+            while len(odom) >= 2 and odom[1][0] <= t_ns:
+                odom.popleft()
+            if not odom or t_ns < odom[0][0]:
+                continue  # before the first odometry sample: cannot be placed
+            if len(odom) == 1:
+                if t_ns != odom[0][0]:
+                    continue
+                x = odom[0][1]
+            else:
+                (t0, x0), (t1, x1) = odom[0], odom[1]
+                x = x0 + (x1 - x0) * (t_ns - t0) / (t1 - t0)
+            on_bridge = start_m <= x <= end_m
             if on_bridge:
-                self._pass.t_ns.append(t_ns)
-                self._pass.value.append(value)
-                self._pass.gyro.append(gyro)
-                self._pass.x_m.append(x)
-                estimate = self._maybe_hop(t_ns)
-                if estimate is not None:
-                    out.append(estimate)
+                crossing.t_ns.append(t_ns)
+                crossing.value.append(value)
+                if with_gyro:
+                    crossing.gyro.append(roll_rate)
+                    crossing.gyro.append(pitch_rate)
+                crossing.x_m.append(x)
+                # an estimate every hop_s once the record reaches min_window_s
+                if (t_ns - crossing.t_ns[0]) / NS_PER_S >= min_window_s and (
+                    crossing.last_hop_ns is None or t_ns - crossing.last_hop_ns >= hop_ns
+                ):
+                    crossing.last_hop_ns = t_ns
+                    estimate = self._estimate(final=False)
+                    if estimate is not None:
+                        out.append(estimate)
             elif self._on_bridge:
                 final = self._estimate(final=True)
                 if final is not None:
                     out.append(final)
-                if self._pass_average is not None and self.config.combine_passes:
+                if self._pass_average is not None and cfg.combine_passes:
                     self._completed.append(self._pass_average)
                 self._pass_average = None
                 self._passes += 1
-                self._pass = _Pass()
+                self._pass = crossing = _Pass()
             self._on_bridge = on_bridge
         return out
 
-    def _maybe_hop(self, t_ns: int) -> Estimate | None:
-        cfg = self.config
-        record_s = (t_ns - self._pass.t_ns[0]) / NS_PER_S
-        if record_s < cfg.min_window_s:
-            return None
-        hop_ns = round(cfg.hop_s * NS_PER_S)
-        if self._pass.last_hop_ns is not None and t_ns - self._pass.last_hop_ns < hop_ns:
-            return None
-        self._pass.last_hop_ns = t_ns
-        return self._estimate(final=False)
+    def _wind_given_up(self, last_wind_ns: int) -> bool:
+        """The IMU runs :data:`WIND_WAIT_NS` or more ahead of the last anemometer reading."""
+        return self._last_imu_ns is not None and self._last_imu_ns - last_wind_ns >= WIND_WAIT_NS
 
     def _estimate(self, *, final: bool) -> Estimate | None:
         cfg = self.config
-        t = np.asarray(self._pass.t_ns, dtype=np.int64)
+        t = _column(self._pass.t_ns, np.int64, len(self._pass.t_ns))
         if t.size < 8 or (t[-1] - t[0]) / NS_PER_S < cfg.min_window_s:
             return None
         if cfg.method == "welch":
             return self._welch_estimate(t, final=final)
         start = np.searchsorted(t, t[-1] - round(cfg.window_s * NS_PER_S))
         t = t[start:]
-        x = np.asarray(self._pass.value[start:], dtype=np.float64)
+        x = _column(self._pass.value, np.float64, len(self._pass.value))[start:]
         spacing_s = float(np.median(np.diff(t))) / NS_PER_S
         rate_hz = 1.0 / spacing_s
         spectrum = amplitude_spectrum(x, rate_hz, window="hann", pad_factor=cfg.pad_factor)
@@ -520,13 +543,13 @@ class OnlineEstimator:
     def _welch_estimate(self, t: NDArray[np.int64], *, final: bool) -> Estimate | None:
         """Method welch: the crossing so far (and the completed ones) averaged."""
         cfg = self.config
-        x = np.asarray(self._pass.value, dtype=np.float64)
+        x = _column(self._pass.value, np.float64, t.size)
         spacing_s = float(np.median(np.diff(t))) / NS_PER_S
         rate_hz = 1.0 / spacing_s
         compensated = False
         if self.vehicle is not None:
             vertical = isinstance(self.vehicle, VerticalContactModel)
-            gyro = np.asarray(self._pass.gyro, dtype=np.float64)
+            gyro = _column(self._pass.gyro, np.float64, t.size, 2)
             x = contact_response(
                 x,
                 gyro,
@@ -587,7 +610,7 @@ class OnlineEstimator:
     def _speed_mps(self, t: NDArray[np.int64]) -> float | None:
         """The car's mean speed over the pass so far (least squares on its stations), m/s;
         None if it did not move."""
-        x = np.asarray(self._pass.x_m, dtype=np.float64)
+        x = _column(self._pass.x_m, np.float64, t.size)
         slope = float(np.polyfit((t - t[0]) / NS_PER_S, x - x[0], 1)[0])
         return abs(slope) if abs(slope) > 0.0 else None
 
