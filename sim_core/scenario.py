@@ -11,9 +11,9 @@ starts from a preset and overrides some of its values::
     [wind]
     mean_speed_mps = 35.0
 
-Tables are the :class:`Scenario` fields (``bridge``, ``wind``, ``test_car``, ``traffic``,
-``imu``, ``anemometer``, ``road``, ``solver``); keys inside them are the fields of their
-config classes, in SI units. An unknown key, a wrong type or an out-of-range value raises
+Tables are the :class:`Scenario` fields (``bridge``, ``wind``, ``test_car``, ``driver``,
+``traffic``, ``imu``, ``anemometer``, ``road``, ``solver``); keys inside them are the fields
+of their config classes, in SI units. An unknown key, a wrong type or an out-of-range value raises
 :class:`~sim_core.errors.ConfigError` naming the file and the key.
 """
 
@@ -48,6 +48,7 @@ from sim_core.vehicle.config import (
     test_car_for_preset,
     traffic_for_preset,
 )
+from sim_core.vehicle.driver import DriverConfig, driver_for_preset
 from sim_core.wind.config import WindConfig
 from sim_core.wind.config import for_preset as wind_for_preset
 
@@ -66,6 +67,7 @@ class Scenario(ConfigBase):
     bridge: BridgeConfig
     wind: WindConfig
     test_car: TestCarConfig
+    driver: DriverConfig
     traffic: TrafficConfig
     imu: ImuConfig
     anemometer: AnemometerConfig
@@ -107,6 +109,7 @@ _SECTIONS: dict[str, Callable[[str], Any]] = {
     "bridge": bridge_for_preset,
     "wind": wind_for_preset,
     "test_car": test_car_for_preset,
+    "driver": driver_for_preset,
     "traffic": traffic_for_preset,
     "imu": imu_for_preset,
     "anemometer": anemometer_for_preset,

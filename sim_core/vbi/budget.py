@@ -92,11 +92,12 @@ def format_bytes(count: float) -> str:
 def run_duration_s(scenario: Any, duration_s: float | None) -> float:
     """The simulated time of a run, as :class:`~sim_core.vbi.simulate.CrossingSimulation`
     resolves it: ``duration_s``, else ``solver.duration_s``, else until the car has crossed."""
-    from sim_core.vehicle.passes import run_end_s
+    from sim_core.vehicle.passes import passes_end_s, scenario_passes
 
     duration = duration_s if duration_s else scenario.solver.duration_s
     if not duration:
-        duration = run_end_s(scenario.test_car, float(scenario.deck_length_m))
+        deck = float(scenario.deck_length_m)
+        duration = passes_end_s(scenario_passes(scenario, deck), scenario.test_car, deck)
     return float(duration)
 
 
@@ -127,7 +128,7 @@ def crossing_memory(
             simulator node publishes its samples and keeps none).
     """
     from sim_core.vehicle.model import VehicleModel
-    from sim_core.vehicle.passes import pass_schedule
+    from sim_core.vehicle.passes import scenario_passes
 
     solver = scenario.solver
     deck = float(scenario.deck_length_m)
@@ -157,7 +158,7 @@ def crossing_memory(
     car = scenario.test_car
     car_model = VehicleModel.from_config(car)
     reach = ROAD_MARGIN_M + car.wheelbase_m if hasattr(car, "wheelbase_m") else ROAD_MARGIN_M
-    passes = pass_schedule(car, deck)
+    passes = scenario_passes(scenario, deck)
     road = 0.0
     for heading in (1, -1):
         starts = [p.start_x_m for p in passes if p.heading == heading]

@@ -234,8 +234,18 @@ class CoupledSolver:
             h, slope = lane.road.sample(cx, track)
             vertical = group.model.direction == DIRECTION_Z
             elevation.append(np.where(vertical, h, 0.0))
-            rate.append(np.where(vertical, slope * group.velocity_mps, 0.0))
-            loads.append(_vehicle_loads_many(lane.wind, times, x, group.velocity_mps))
+            if group.drives is None:
+                rate.append(np.where(vertical, slope * group.velocity_mps, 0.0))
+                loads.append(_vehicle_loads_many(lane.wind, times, x, group.velocity_mps))
+            else:
+                # a driver's speed: the road's rate v dr/dx, the wind relative to the car,
+                # and the pitching moment of the traction, -m h a (VehicleModel)
+                velocity = group.heading * group.speeds_mps(times)  # (B, n_veh)
+                rate.append(np.where(vertical, slope * velocity[..., None], 0.0))
+                load = _vehicle_loads_many(lane.wind, times, x, velocity, group.heading)
+                pitch = group.model.pitch_per_acceleration_kgm
+                load[..., 4] += pitch * group.accelerations_mps2(times)
+                loads.append(load)
         x_all = np.concatenate(xs, axis=1) if xs else np.zeros((times.size, 0))
         y_all = np.concatenate(ys) if ys else np.zeros(0)  # offsets are constant in time
         index = value = table = table_row = weight = None
@@ -579,14 +589,23 @@ def _pack_lanes(
 
 
 def _vehicle_loads_many(
-    load: VehicleLoad, t_s: NDArray[np.float64], x_m: NDArray[np.float64], speed_mps: float
+    load: VehicleLoad,
+    t_s: NDArray[np.float64],
+    x_m: NDArray[np.float64],
+    speed_mps: float | NDArray[np.float64],
+    heading: int | None = None,
 ) -> NDArray[np.float64]:
     """Wind loads (B, n_veh, 6) at times t_s (B,) and stations x_m (B, n_veh) of vehicles at
-    the signed speed ``speed_mps`` along map x: the load's batch form if it has one, else
+    the signed speed ``speed_mps`` along map x (one value, or (B, n_veh)) facing
+    ``heading`` (default: the speed's sign): the load's batch form if it has one, else
     step by step."""
     many = getattr(load, "vehicle_forces_many", None)
     if many is not None:
-        return np.asarray(many(t_s, x_m, speed_mps), dtype=np.float64)
+        if heading is None:
+            return np.asarray(many(t_s, x_m, speed_mps), dtype=np.float64)
+        return np.asarray(many(t_s, x_m, speed_mps, heading=heading), dtype=np.float64)
+    if heading is not None or np.ndim(speed_mps):
+        raise VbiError("a driver's speeds need a vehicle load with vehicle_forces_many")
     return np.stack(
-        [load.vehicle_forces(float(t), x, speed_mps) for t, x in zip(t_s, x_m, strict=True)]
+        [load.vehicle_forces(float(t), x, float(speed_mps)) for t, x in zip(t_s, x_m, strict=True)]
     )

@@ -62,7 +62,11 @@ class NoVehicleLoad:
     """Calm air around the vehicles."""
 
     def vehicle_forces_many(
-        self, t_s: NDArray[np.float64], x_m: NDArray[np.float64], speed_mps: float
+        self,
+        t_s: NDArray[np.float64],
+        x_m: NDArray[np.float64],
+        speed_mps: float | NDArray[np.float64],
+        heading: int | None = None,
     ) -> NDArray[np.float64]:
         """Zero loads (B, n, 6) for stations x_m (B, n)."""
         return np.zeros((*np.asarray(x_m).shape, 6))

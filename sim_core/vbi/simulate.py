@@ -40,7 +40,7 @@ from sim_core.vehicle.anemometer import AnemometerModel
 from sim_core.vehicle.config import TestCarConfig, TrafficConfig
 from sim_core.vehicle.imu import ImuModel
 from sim_core.vehicle.model import DIRECTION_Y, DIRECTION_Z, VehicleGroup, VehicleModel
-from sim_core.vehicle.passes import Pass, pass_at, pass_schedule, run_end_s
+from sim_core.vehicle.passes import Pass, pass_at, passes_end_s, run_end_s, scenario_passes
 
 ProgressCallback = Callable[[float, float, str], None]
 
@@ -73,8 +73,11 @@ class CrossingResult:
         iterations: vehicle solves per time step (n_steps,).
         pass_index: the pass each sample was recorded from (K,) (see
             ``sim_core.vehicle.passes``; all 0 for one pass).
+        car_speed_mps: the test car's speed at each sample (K,) m/s (``speed_mps`` at
+            all of them without a driver, ``sim_core.vehicle.driver``).
         modal_frequencies_hz, modal_kinds: the bridge model's modes (for comparison).
-        deck_length_m: L. speed_mps: test car speed. wall_s: wall time of the run.
+        deck_length_m: L. speed_mps: the test car's set speed. wall_s: wall time of the
+            run.
     """
 
     t_s: NDArray[np.float64]
@@ -93,6 +96,7 @@ class CrossingResult:
     anemometer_mps: NDArray[np.float64]
     iterations: NDArray[np.int64]
     pass_index: NDArray[np.int64]
+    car_speed_mps: NDArray[np.float64]
     modal_frequencies_hz: NDArray[np.float64]
     modal_kinds: tuple[str, ...]
     deck_length_m: float
@@ -113,6 +117,7 @@ class CrossingResult:
             "imu_specific_force_mps2": self.imu_specific_force_mps2,
             "imu_angular_velocity_rps": self.imu_angular_velocity_rps,
             "pass_index": self.pass_index,
+            "car_speed_mps": self.car_speed_mps,
             "deck_lateral_m": self.deck_lateral_m,
             "deck_vertical_m": self.deck_vertical_m,
             "anemometer_t_s": self.anemometer_t_s,
@@ -124,9 +129,18 @@ class CrossingResult:
         return out
 
 
-def crossing_time_s(car: TestCarConfig, deck_length_m: float) -> float:
-    """Time at which the test car's last wheel leaves the deck on its last pass, s."""
-    return run_end_s(car, deck_length_m)
+#: Steps of a driven car's kinematics tabulated at once for its samples.
+_DRIVEN_STEPS = 400
+
+
+def crossing_time_s(
+    car: TestCarConfig, deck_length_m: float, scenario: Any | None = None
+) -> float:
+    """Time at which the test car's last wheel leaves the deck on its last pass, s (with
+    the ``scenario``'s driver, if given)."""
+    if scenario is None:
+        return run_end_s(car, deck_length_m)
+    return passes_end_s(scenario_passes(scenario, deck_length_m), car, deck_length_m)
 
 
 @dataclass(frozen=True)
@@ -309,9 +323,10 @@ class CrossingSimulation:
         self.model = model
         self.deck_length_m = float(model.deck_length_m)
         car_cfg: TestCarConfig = scenario.test_car
+        self.passes = scenario_passes(scenario, self.deck_length_m)
         duration = duration_s if duration_s else solver_cfg.duration_s
         if not duration:
-            duration = crossing_time_s(car_cfg, self.deck_length_m)
+            duration = passes_end_s(self.passes, car_cfg, self.deck_length_m)
         self.dt_s = float(solver_cfg.dt_s)
         self.n_steps = int(np.ceil(duration / self.dt_s - 1e-9))
         self.duration_s = self.n_steps * self.dt_s
@@ -330,7 +345,6 @@ class CrossingSimulation:
         self.bridge = BridgeSubsystem(model, solver_cfg)
         self.car_model = VehicleModel.from_config(car_cfg)
         self.speed_mps = float(car_cfg.speed_mps)
-        self.passes = pass_schedule(car_cfg, self.deck_length_m)
         # One straight drive per pass (sim_core.vehicle.passes), stepped all the time; the
         # passes of one heading share a lane (and its road: "road.test_car", or
         # "road.test_car.return" for the mirrored lane of return passes) and are the
@@ -350,6 +364,7 @@ class CrossingSimulation:
                 lane_offset_m=mine[0].lane_offset_m,
                 dt_s=self.dt_s,
                 heading=heading,
+                drives=None if mine[0].drive is None else [p.drive for p in mine],  # type: ignore[misc]
             )
             first = sum(g.n_contacts for g in self.car_groups)
             n_e = self.car_model.n_elements
@@ -413,6 +428,8 @@ class CrossingSimulation:
         self._first_lateral = int(lateral[0]) if lateral.size else -1
         self._front_m = float(np.max(self.car_model.x_offset_m))
         self._deck_probes: dict[int, ContactProbe] = {}  # car group -> its lane's probe
+        # car group -> (first step, stations, speeds, accelerations) of a driven group
+        self._driven_table: dict[int, tuple[int, Any]] = {}
         self.step_index = 0
         self.initialised = False
         self.last_iterations = 0
@@ -488,9 +505,31 @@ class CrossingSimulation:
             probe = self._deck_probes[group] = self.solver.table.probe(
                 np.full(2, car.lane_offset_m), np.array([1, 2], dtype=np.intp)
             )
-        x = float(car.positions_m(self.t_s)[vehicle]) + car.heading * self._front_m
+        if car.drives is None:
+            station = float(car.positions_m(self.t_s)[vehicle])
+        else:
+            station = self._driven(group)[0][vehicle]
+        x = station + car.heading * self._front_m
         lateral, vertical = probe.displacements(np.full(2, x), self.bridge.state.u)
         return float(lateral), float(vertical)
+
+    def _driven(
+        self, group: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Stations, speeds and forward accelerations (n_veh,) of a driven car group at the
+        current step, from a table of the next ``_DRIVEN_STEPS`` steps (evaluating the
+        drives step by step would cost more than the step)."""
+        first, table = self._driven_table.get(group, (-1, None))
+        row = self.step_index - first
+        if table is None or not 0 <= row < table[0].shape[0]:
+            car = self.car_groups[group]
+            times: NDArray[np.float64] = (
+                self.step_index + np.arange(_DRIVEN_STEPS, dtype=np.float64)
+            ) * self.dt_s
+            table = (car.positions_m(times), car.speeds_mps(times), car.accelerations_mps2(times))
+            self._driven_table[group] = (self.step_index, table)
+            row = 0
+        return table[0][row], table[1][row], table[2][row]
 
     def _sample(self) -> VehicleSample:
         current = self.current_pass
@@ -501,9 +540,15 @@ class CrossingSimulation:
         acc = a[None, :] @ self._mount_map
         roll, pitch = (float(x) for x in self.car_model.tilt(q))
         roll_rate, pitch_rate = (float(x) for x in self.car_model.tilt(v))
-        imu = self.imu.measure(acc, roll, pitch, roll_rate, pitch_rate)
         t = self.t_s
-        x = float(car.start_x_m[vehicle] + car.velocity_mps * t)
+        if car.drives is None:
+            x = float(car.start_x_m[vehicle] + car.velocity_mps * t)
+            speed = self.speed_mps
+        else:  # a driver: its speed, and the forward acceleration the IMU feels
+            stations, speeds, accelerations = self._driven(group)
+            x, speed = float(stations[vehicle]), float(speeds[vehicle])
+            acc[0, 0] += accelerations[vehicle]
+        imu = self.imu.measure(acc, roll, pitch, roll_rate, pitch_rate)
         sway = float(q[self._sway]) if self._sway >= 0 else 0.0
         sway_rate = float(v[self._sway]) if self._sway >= 0 else 0.0
         h = car.heading
@@ -517,7 +562,7 @@ class CrossingSimulation:
             relative = self.anemometer.relative_air_velocity(
                 wind,
                 h,
-                np.array([self.speed_mps, sway_rate, float(v[self._bounce])]),
+                np.array([speed, sway_rate, float(v[self._bounce])]),
                 roll,
                 pitch,
                 roll_rate,
@@ -528,9 +573,9 @@ class CrossingSimulation:
             t_s=t,
             x_m=x,
             on_bridge=bool(0.0 <= x <= self.deck_length_m),
-            speed_mps=self.speed_mps,
+            speed_mps=speed,
             position_m=np.array([x, current.lane_offset_m + h * sway, float(q[self._bounce])]),
-            velocity_mps=np.array([h * self.speed_mps, h * sway_rate, float(v[self._bounce])]),
+            velocity_mps=np.array([h * speed, h * sway_rate, float(v[self._bounce])]),
             roll_rad=roll,
             pitch_rad=pitch,
             roll_rate_rps=roll_rate,
@@ -615,6 +660,7 @@ def run_crossing(
         ),
         iterations=iterations,
         pass_index=np.array([s.pass_index for s in samples], dtype=np.int64),
+        car_speed_mps=np.array([s.speed_mps for s in samples], dtype=np.float64),
         modal_frequencies_hz=modes,
         modal_kinds=kinds,
         deck_length_m=sim.deck_length_m,

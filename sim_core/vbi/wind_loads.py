@@ -137,16 +137,24 @@ class FieldVehicleLoad:
         return self.vehicle_forces_many(np.array([t_s]), x[None, :], speed_mps)[0]
 
     def vehicle_forces_many(
-        self, t_s: NDArray[np.float64], x_m: NDArray[np.float64], speed_mps: float
+        self,
+        t_s: NDArray[np.float64],
+        x_m: NDArray[np.float64],
+        speed_mps: float | NDArray[np.float64],
+        heading: int | None = None,
     ) -> NDArray[np.float64]:
-        """The loads (B, n, 6) for times t_s (B,) and stations x_m (B, n), elementwise."""
+        """The loads (B, n, 6) for times t_s (B,) and stations x_m (B, n), elementwise, at
+        signed speeds ``speed_mps`` (one, or (B, n)) along map x; ``heading`` (+1/-1) is
+        the way the vehicles face (default: the speed's sign; needed for a car standing
+        still)."""
         x = np.asarray(x_m, dtype=np.float64)
         t = np.broadcast_to(np.asarray(t_s, dtype=np.float64).reshape(-1, 1), x.shape)
         wind = self.field.velocity_map(t, x)
         loads = vehicle_aero_loads(
-            np.full(x.shape, speed_mps),
+            np.broadcast_to(np.asarray(speed_mps, dtype=np.float64), x.shape),
             wind,
             self.aero,
             air_density_kgpm3=self.air_density_kgpm3,
+            heading=heading,
         )
         return loads.wrench_body

@@ -31,6 +31,7 @@ Small rotations: the body frame (FLU) stays parallel to the map frame up to ``ph
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +39,7 @@ from numpy.typing import NDArray
 
 from sim_core.kernels import step as step_kernels
 from sim_core.vehicle.config import G_MPS2, VehicleBodyConfig
+from sim_core.vehicle.driver import DriveProfile
 from sim_core.vehicle.errors import VehicleError
 
 DIRECTION_Y = 1
@@ -66,6 +68,10 @@ class VehicleModel:
             to generalized forces on q.
         yaw_map: (n_e,) contact force in direction y per unit yaw moment (N per N m).
         track_width_m: distance between the wheel tracks (for the road profile), m.
+        pitch_per_acceleration_kgm: pitching moment My (FLU) at the mass centre per unit
+            forward acceleration, ``-m h`` with h the mass centre's height above the road,
+            where the tyres' traction acts (no anti-dive or anti-squat geometry); 0 for the
+            sprung mass, which has no pitch.
     """
 
     dof_names: tuple[str, ...]
@@ -83,6 +89,7 @@ class VehicleModel:
     wind_map: NDArray[np.float64]
     yaw_map: NDArray[np.float64]
     track_width_m: float
+    pitch_per_acceleration_kgm: float = 0.0
 
     @property
     def n_dof(self) -> int:
@@ -203,6 +210,7 @@ class VehicleModel:
             wind_map=wind_map,
             yaw_map=yaw,
             track_width_m=config.track_width_m,
+            pitch_per_acceleration_kgm=-config.mass_kg * config.cg_height_m,
         )
 
     def point_motion(
@@ -246,7 +254,8 @@ class GroupState:
 
 
 class VehicleGroup:
-    """Identical vehicles at constant speed in one lane, stepped together.
+    """Identical vehicles in one lane, stepped together, at a constant speed or each on
+    its own drive (a driver's speed over time).
 
     Newmark's average acceleration method (beta = 1/4, gamma = 1/2; unconditionally
     stable, no numerical damping) with the effective matrix
@@ -269,6 +278,10 @@ class VehicleGroup:
             For a stream of spacing s, ``loop_m = N s`` keeps the N vehicles near the deck
             instead of every vehicle the run ever meets.
         loop_start_m: the ring's first station, m.
+        drives: one :class:`~sim_core.vehicle.driver.DriveProfile` per vehicle, or None
+            for the constant ``speed_mps``: vehicle k is at ``start_x_m[k] + heading
+            s_k(t)`` with speed ``v_k(t)`` and forward acceleration ``a_k(t)`` (not with
+            a ring).
     """
 
     def __init__(
@@ -282,13 +295,19 @@ class VehicleGroup:
         heading: int = 1,
         loop_m: float = 0.0,
         loop_start_m: float = 0.0,
+        drives: Sequence[DriveProfile] | None = None,
     ) -> None:
         if heading not in (1, -1):
             raise VehicleError(f"heading = {heading!r} must be 1 or -1")
         if not loop_m >= 0.0:
             raise VehicleError(f"loop_m = {loop_m!r} must be >= 0")
+        if drives is not None and (loop_m or len(drives) != np.size(start_x_m)):
+            raise VehicleError(
+                f"drives: one per vehicle ({np.size(start_x_m)}), and not with a ring"
+            )
         self.loop_m = float(loop_m)
         self.loop_start_m = float(loop_start_m)
+        self.drives = None if drives is None else tuple(drives)
         self.model = model
         self.heading = int(heading)
         #: Map component along each element's direction per unit of body component.
@@ -351,11 +370,34 @@ class VehicleGroup:
         return self.heading * self.speed_mps
 
     def _travelled_m(self, t_s: float | NDArray[np.float64]) -> NDArray[np.float64]:
-        """``start + v t``: (n_veh,), or (B, n_veh) for times (B,)."""
+        """``start + v t`` (or ``start + heading s(t)`` with drives): (n_veh,), or
+        (B, n_veh) for times (B,)."""
         t = np.asarray(t_s, dtype=np.float64)
+        if self.drives is not None:
+            times = t.reshape(-1)
+            driven = np.stack([d.travelled(times) for d in self.drives], axis=-1)
+            x = self.start_x_m[None, :] + self.heading * driven
+            return x if t.ndim else x[0]
         if t.ndim:
             return self.start_x_m[None, :] + self.velocity_mps * t.reshape(-1, 1)
         return self.start_x_m + self.velocity_mps * float(t)
+
+    def speeds_mps(self, t_s: float | NDArray[np.float64]) -> NDArray[np.float64]:
+        """Each vehicle's speed (>= 0) at t_s, m/s: (n_veh,), or (B, n_veh) for times (B,)."""
+        t = np.asarray(t_s, dtype=np.float64)
+        shape = (*t.shape, self.n_vehicles)
+        if self.drives is None:
+            return np.full(shape, self.speed_mps)
+        return np.stack([d.speed(t) for d in self.drives], axis=-1).reshape(shape)
+
+    def accelerations_mps2(self, t_s: float | NDArray[np.float64]) -> NDArray[np.float64]:
+        """Each vehicle's forward (body x) acceleration at t_s, m/s^2 (shape of
+        :meth:`speeds_mps`); zero at constant speed."""
+        t = np.asarray(t_s, dtype=np.float64)
+        shape = (*t.shape, self.n_vehicles)
+        if self.drives is None:
+            return np.zeros(shape)
+        return np.stack([d.acceleration(t) for d in self.drives], axis=-1).reshape(shape)
 
     def positions_m(self, t_s: float | NDArray[np.float64]) -> NDArray[np.float64]:
         """Mass-centre stations m at time t_s: (n_veh,), or (B, n_veh) for times (B,)."""

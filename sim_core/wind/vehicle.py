@@ -83,6 +83,7 @@ def vehicle_aero_loads(
     aero: VehicleAeroConfig,
     *,
     air_density_kgpm3: float = 1.2,
+    heading: int | None = None,
 ) -> VehicleAeroLoads:
     """Side force, lift and rolling, pitching, yawing moments of eq. 7 (module docstring).
 
@@ -92,6 +93,8 @@ def vehicle_aero_loads(
             (e.g. :meth:`~sim_core.wind.field.SampledWindField.velocity_map`).
         aero: coefficient tables and reference areas and lengths.
         air_density_kgpm3: rho (the seed's 1.2 kg/m^3).
+        heading: +1 or -1, the way the vehicles face along map x; default the sign of
+            ``speed_mps`` (+1 at 0), which a vehicle standing still cannot tell.
 
     Returns:
         The loads at the mass centre in the body frame FLU.
@@ -105,9 +108,11 @@ def vehicle_aero_loads(
         )
     if not (np.all(np.isfinite(speed)) and np.all(np.isfinite(wind))):
         raise WindInputError("vehicle speeds and winds must be finite")
-    heading = np.where(speed < 0.0, -1.0, 1.0)
-    forward = heading * (wind[..., 0] - speed)
-    left = heading * wind[..., 1]
+    if heading is not None and heading not in (1, -1):
+        raise WindInputError(f"heading = {heading!r} must be 1 or -1")
+    facing = np.where(speed < 0.0, -1.0, 1.0) if heading is None else float(heading)
+    forward = facing * (wind[..., 0] - speed)
+    left = facing * wind[..., 1]
     relative = np.hypot(forward, left)
     yaw = np.arctan2(np.abs(left), -forward)
     behind = yaw > 0.5 * np.pi

@@ -18,6 +18,7 @@ KEYS = {
     "imu_specific_force_mps2",
     "imu_angular_velocity_rps",
     "pass_index",
+    "car_speed_mps",
     "anemometer_t_s",
     "anemometer_mps",
     "deck_lateral_m",

@@ -98,7 +98,7 @@ def write_run_bag(result: Any, scenario: Any, path: str) -> None:
 
     from sim_core.geodesy import KPH_DATUM, map_to_geodetic
     from sim_core.vehicle.imu import ImuModel
-    from sim_core.vehicle.passes import pass_schedule
+    from sim_core.vehicle.passes import scenario_passes
     from vbi_ros import conversions, names
     from vbi_ros.bag.frames import TF_STATIC_TYPE, StaticTransform, tf_static_cdr
     from vbi_ros.bag.qos import QosProfile
@@ -143,7 +143,7 @@ def write_run_bag(result: Any, scenario: Any, path: str) -> None:
         np.zeros_like(result.modal_frequencies_hz),
     )
     writer.write(names.BRIDGE_MODES, 0, serialize_message(modes))
-    passes = pass_schedule(scenario.test_car, result.deck_length_m)
+    passes = scenario_passes(scenario, result.deck_length_m)
     gnss_rng = scenario.rng("gnss")
     gnss_every = max(1, round(scenario.imu.rate_hz / 10.0))
     sigma = 0.02
@@ -171,7 +171,7 @@ def write_run_bag(result: Any, scenario: Any, path: str) -> None:
             odom = conversions.odometry_message(
                 t_ns,
                 position,
-                (result.speed_mps, 0.0, 0.0),
+                (float(result.car_speed_mps[i]), 0.0, 0.0),
                 roll_rad=0.0,
                 pitch_rad=0.0,
                 roll_rate_rps=0.0,

@@ -120,7 +120,17 @@ class SimulatorNode(Node):
         super().__init__("simulator")
         self.scenario = declare_scenario(
             self,
-            ("bridge", "wind", "test_car", "traffic", "imu", "anemometer", "road", "solver"),
+            (
+                "bridge",
+                "wind",
+                "test_car",
+                "driver",
+                "traffic",
+                "imu",
+                "anemometer",
+                "road",
+                "solver",
+            ),
         )
         self.real_time_factor = declare_ranged(
             self,
