@@ -27,10 +27,11 @@ tentative peaks after N passes, with the estimator's car model exact or perturbe
 (:mod:`sim_core.identify.nominal_car`); SSI-cov's two clusters count as confirmed (the
 method has no tentative peaks).
 
-Scoring reads only each crossing's final estimate. A :class:`Feeds` handed to both functions
-feeds each estimator variant the record once per run: :func:`score_channel`'s estimator is
-``score_pass_counts``'s exact-model one, and the paper's method, which uses no car model, is
-the same for both car models.
+Scoring reads only each crossing's final estimate, so the estimators make no other
+(``OnlineEstimator(hop_estimates=False)``: the same finals). A :class:`Feeds` handed to both
+functions feeds each estimator variant the record once per run: :func:`score_channel`'s
+estimator is ``score_pass_counts``'s exact-model one, and the paper's method, which uses no
+car model, is the same for both car models.
 """
 
 from __future__ import annotations
@@ -133,7 +134,8 @@ class Feeds:
         key = (config, car_model if config.removes_vehicle else None)
         fed = self._fed.get(key)
         if fed is None:
-            estimator = OnlineEstimator.for_scenario(config, scenario)
+            # the finals only: they are the same without the hop estimates
+            estimator = OnlineEstimator.for_scenario(config, scenario, hop_estimates=False)
             estimates = feed_crossing(estimator, self.result)
             fed = Fed(tuple(e for e in estimates if e.final), estimator.pass_spectra)
             self._fed[key] = fed

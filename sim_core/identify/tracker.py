@@ -269,6 +269,8 @@ class _Pass:
     gyro: array[float] = field(default_factory=lambda: array("d"))
     x_m: array[float] = field(default_factory=lambda: array("d"))
     last_hop_ns: int | None = None
+    #: Without hop estimates: each hop's samples and last anemometer stamp (None: none yet).
+    hops: list[tuple[int, int | None]] = field(default_factory=list)
 
 
 def _column(buffer: array[Any], dtype: type[np.generic], n: int, width: int = 1) -> NDArray[Any]:
@@ -281,6 +283,13 @@ class OnlineEstimator:
     """Feed IMU and odometry samples in any interleaving; collect estimates as they come.
 
     Both ``add_*`` methods return the estimates that the new sample completed (often none).
+
+    With ``hop_estimates=False`` only the final estimate of each crossing is made (an offline
+    scoring reads nothing else): it is the one the estimator makes with its hop estimates,
+    bit for bit. Of the hops a final depends on, only those are analysed when it is made:
+    method window confirms the final's peaks against the last hop's, and method welch
+    combines a crossing whose final estimate fails with the average of its latest hop that
+    gave one.
     """
 
     def __init__(
@@ -289,6 +298,7 @@ class OnlineEstimator:
         vehicle: LateralContactModel | VerticalContactModel | None = None,
         *,
         mast_height_m: float = 0.0,
+        hop_estimates: bool = True,
     ) -> None:
         """Args:
             config: the settings.
@@ -297,6 +307,8 @@ class OnlineEstimator:
                 (see :meth:`for_scenario`).
             mast_height_m: the anemometer head above the mass centre, m (for the wind
                 compensation: its sway from the body's roll is taken out).
+            hop_estimates: False: only the crossings' final estimates are made (the same
+                finals; see the class docstring).
 
         Raises:
             IdentifyError: the vehicle is needed but not given, or is not the channel's.
@@ -315,22 +327,26 @@ class OnlineEstimator:
         self.config = config
         self.vehicle = vehicle if config.removes_vehicle else None
         self.mast_height_m = float(mast_height_m)
+        self.hop_estimates = bool(hop_estimates)
         self._axis = CHANNEL_AXIS[config.channel]
         self._averaging = config.averaging()
         self._hop_ns = round(config.hop_s * NS_PER_S)
         self.reset()
 
     @classmethod
-    def for_scenario(cls, config: EstimatorConfig, scenario: Any) -> OnlineEstimator:
+    def for_scenario(
+        cls, config: EstimatorConfig, scenario: Any, *, hop_estimates: bool = True
+    ) -> OnlineEstimator:
         """An estimator that knows ``scenario``'s test car and IMU mount (for
         ``remove_vehicle``; the model is taken only when the config uses it)."""
         if not config.removes_vehicle:
-            return cls(config, None)
+            return cls(config, None, hop_estimates=hop_estimates)
         anemometer = getattr(scenario, "anemometer", None)
         return cls(
             config,
             CONTACT_MODEL[config.channel].from_scenario(scenario),
             mast_height_m=anemometer.mount_z_m if anemometer is not None else 0.0,
+            hop_estimates=hop_estimates,
         )
 
     def reset(self) -> None:
@@ -399,6 +415,7 @@ class OnlineEstimator:
             return []
         if self._last_wind_ns is not None and t_ns <= self._last_wind_ns:
             if t_ns < self._last_wind_ns:  # a looping replay: start the wind record again
+                self._settle_hops()
                 self._wind.clear()
             else:
                 return []
@@ -414,18 +431,22 @@ class OnlineEstimator:
                 self._wind.popleft()
         return out
 
-    def _wind_record(self, t: NDArray[np.int64]) -> NDArray[np.float64] | None:
+    def _wind_record(
+        self, t: NDArray[np.int64], until_ns: int | None = None
+    ) -> NDArray[np.float64] | None:
         """The anemometer interpolated to the stamps ``t`` (K, 3), or None when its readings
-        do not cover them (to within one reading's spacing at either end)."""
+        do not cover them (to within one reading's spacing at either end); ``until_ns``:
+        only the readings stamped up to it (those a past hop had)."""
         while len(self._wind) > 1 and self._wind[1][0] <= t[0]:
             self._wind.popleft()
-        if len(self._wind) < 4:
+        readings = self._wind if until_ns is None else [w for w in self._wind if w[0] <= until_ns]
+        if len(readings) < 4:
             return None
-        stamps = np.fromiter((w[0] for w in self._wind), dtype=np.int64, count=len(self._wind))
+        stamps = np.fromiter((w[0] for w in readings), dtype=np.int64, count=len(readings))
         spacing = int(np.median(np.diff(stamps)))
         if stamps[0] > t[0] + spacing or stamps[-1] < t[-1] - spacing:
             return None
-        values = np.array([w[1] for w in self._wind], dtype=np.float64)
+        values = np.array([w[1] for w in readings], dtype=np.float64)
         tt = (t - t[0]).astype(np.float64)
         ts = (stamps - t[0]).astype(np.float64)
         return np.column_stack([np.interp(tt, ts, values[:, k]) for k in range(3)])
@@ -490,11 +511,14 @@ class OnlineEstimator:
                     crossing.last_hop_ns is None or t_ns - crossing.last_hop_ns >= hop_ns
                 ):
                     crossing.last_hop_ns = t_ns
-                    estimate = self._estimate(final=False)
-                    if estimate is not None:
-                        out.append(estimate)
+                    if self.hop_estimates:
+                        estimate = self._estimate(final=False)
+                        if estimate is not None:
+                            out.append(estimate)
+                    else:  # analysed only if the final estimate depends on it
+                        crossing.hops.append((len(crossing.t_ns), self._last_wind_ns))
             elif self._on_bridge:
-                final = self._estimate(final=True)
+                final = self._final_estimate()
                 if final is not None:
                     out.append(final)
                 if self._pass_average is not None and cfg.combine_passes:
@@ -509,16 +533,54 @@ class OnlineEstimator:
         """The IMU runs :data:`WIND_WAIT_NS` or more ahead of the last anemometer reading."""
         return self._last_imu_ns is not None and self._last_imu_ns - last_wind_ns >= WIND_WAIT_NS
 
-    def _estimate(self, *, final: bool) -> Estimate | None:
+    def _final_estimate(self) -> Estimate | None:
+        """The crossing's final estimate; without hop estimates, with what it depends on of
+        the hops (the class docstring)."""
+        hops = self._pass.hops
+        if hops and self.config.method == "window":
+            self._estimate(final=False, n=hops[-1][0])  # the peaks the final is checked on
+        final = self._estimate(final=True)
+        if final is None:
+            self._settle_hops()
+        return final
+
+    def _settle_hops(self) -> None:
+        """Without hop estimates, method welch: the crossing's average becomes that of its
+        latest hop not yet settled that gives one (what its hop estimates would have left),
+        and the hops are settled. Done when a final estimate fails, and before the wind
+        record a hop read is cleared."""
+        hops = self._pass.hops
+        if self.config.method == "welch":
+            for n, wind_ns in reversed(hops):
+                t = self._record(n)
+                if t is None:
+                    continue
+                no_wind = wind_ns is None and self.config.compensates_wind
+                current = self._crossing_average(t, wind_ns, no_wind=no_wind)[0]
+                if current is not None:
+                    self._pass_average = current
+                    break
+        hops.clear()
+
+    def _record(self, n: int) -> NDArray[np.int64] | None:
+        """The stamps of the crossing's first ``n`` samples; None when too short to analyse."""
+        t = _column(self._pass.t_ns, np.int64, n)
+        if t.size < 8 or (t[-1] - t[0]) / NS_PER_S < self.config.min_window_s:
+            return None
+        return t
+
+    def _estimate(self, *, final: bool, n: int | None = None) -> Estimate | None:
+        """An estimate over the crossing so far (its first ``n`` samples)."""
         cfg = self.config
-        t = _column(self._pass.t_ns, np.int64, len(self._pass.t_ns))
-        if t.size < 8 or (t[-1] - t[0]) / NS_PER_S < cfg.min_window_s:
+        t = self._record(len(self._pass.t_ns) if n is None else n)
+        if t is None:
             return None
         if cfg.method == "welch":
             return self._welch_estimate(t, final=final)
+        x = _column(self._pass.value, np.float64, t.size)
         start = np.searchsorted(t, t[-1] - round(cfg.window_s * NS_PER_S))
         t = t[start:]
-        x = _column(self._pass.value, np.float64, len(self._pass.value))[start:]
+        x = x[start:]
         spacing_s = float(np.median(np.diff(t))) / NS_PER_S
         rate_hz = 1.0 / spacing_s
         spectrum = amplitude_spectrum(x, rate_hz, window="hann", pad_factor=cfg.pad_factor)
@@ -543,32 +605,8 @@ class OnlineEstimator:
     def _welch_estimate(self, t: NDArray[np.int64], *, final: bool) -> Estimate | None:
         """Method welch: the crossing so far (and the completed ones) averaged."""
         cfg = self.config
-        x = _column(self._pass.value, np.float64, t.size)
-        spacing_s = float(np.median(np.diff(t))) / NS_PER_S
-        rate_hz = 1.0 / spacing_s
-        compensated = False
-        if self.vehicle is not None:
-            vertical = isinstance(self.vehicle, VerticalContactModel)
-            gyro = _column(self._pass.gyro, np.float64, t.size, 2)
-            x = contact_response(
-                x,
-                gyro,
-                rate_hz,
-                self.vehicle,
-                speed_mps=self._speed_mps(t) if vertical else None,
-                cancel_roughness=cfg.cancel_roughness,
-            )
-            wind = self._wind_record(t) if cfg.compensates_wind else None
-            if wind is not None and isinstance(self.vehicle, LateralContactModel):
-                regressors = side_force_regressors(wind, gyro[:, 0], self.mast_height_m)
-                x = compensate_wind(x, regressors, rate_hz, self.vehicle).acceleration_mps2
-                compensated = True
-        averaging = self._averaging
-        if averaging.band_high_hz > 0.5 * rate_hz:
-            averaging = averaging.replace(band_high_hz=0.5 * rate_hz)
-        try:
-            current = average_psd([[x]], rate_hz, averaging)
-        except IdentifyError:
+        current, rate_hz, compensated = self._crossing_average(t)
+        if current is None:
             return None
         self._pass_average = current
         combined = combine(current, *self._completed) if self._completed else current
@@ -606,6 +644,43 @@ class OnlineEstimator:
             passes_combined=combined.n_passes,
             wind_compensated=compensated,
         )
+
+    def _crossing_average(
+        self, t: NDArray[np.int64], wind_until_ns: int | None = None, *, no_wind: bool = False
+    ) -> tuple[AveragedSpectrum | None, float, bool]:
+        """Method welch: the averaged PSD of the crossing's samples stamped ``t`` (None if no
+        window), the sample rate (Hz) and whether the wind was compensated; the anemometer
+        readings up to ``wind_until_ns`` (default all) or, ``no_wind``, none."""
+        cfg = self.config
+        x = _column(self._pass.value, np.float64, t.size)
+        spacing_s = float(np.median(np.diff(t))) / NS_PER_S
+        rate_hz = 1.0 / spacing_s
+        compensated = False
+        if self.vehicle is not None:
+            vertical = isinstance(self.vehicle, VerticalContactModel)
+            gyro = _column(self._pass.gyro, np.float64, t.size, 2)
+            x = contact_response(
+                x,
+                gyro,
+                rate_hz,
+                self.vehicle,
+                speed_mps=self._speed_mps(t) if vertical else None,
+                cancel_roughness=cfg.cancel_roughness,
+            )
+            use_wind = cfg.compensates_wind and not no_wind
+            wind = self._wind_record(t, wind_until_ns) if use_wind else None
+            if wind is not None and isinstance(self.vehicle, LateralContactModel):
+                regressors = side_force_regressors(wind, gyro[:, 0], self.mast_height_m)
+                x = compensate_wind(x, regressors, rate_hz, self.vehicle).acceleration_mps2
+                compensated = True
+        averaging = self._averaging
+        if averaging.band_high_hz > 0.5 * rate_hz:
+            averaging = averaging.replace(band_high_hz=0.5 * rate_hz)
+        try:
+            current = average_psd([[x]], rate_hz, averaging)
+        except IdentifyError:
+            current = None
+        return current, rate_hz, compensated
 
     def _speed_mps(self, t: NDArray[np.int64]) -> float | None:
         """The car's mean speed over the pass so far (least squares on its stations), m/s;

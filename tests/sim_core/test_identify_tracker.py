@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 
 from sim_core.errors import ConfigError
+from sim_core.identify import tracker
+from sim_core.identify.averaging import average_psd
 from sim_core.identify.errors import IdentifyError
 from sim_core.identify.nominal_car import CarModelTolerance, estimator_scenario
 from sim_core.identify.tracker import EstimatorConfig, OnlineEstimator
@@ -209,3 +211,111 @@ def test_removing_the_car_is_what_shows_the_first_lateral_mode_on_kph() -> None:
         assert min(raw) > 1.0, (seed, raw)
         found += min(abs(f - l1) / l1 for f in removed) < 0.05
     assert found >= 3
+
+
+def _same_finals(with_hops: list, finals: list) -> None:
+    """``finals`` are the final estimates among ``with_hops``, bit for bit."""
+    expected = [e for e in with_hops if e.final]
+    assert len(finals) == len(expected) and all(e.final for e in finals)
+    for a, b in zip(expected, finals, strict=True):
+        assert (a.window_start_ns, a.window_end_ns, a.peaks, a.pass_index) == (
+            b.window_start_ns,
+            b.window_end_ns,
+            b.peaks,
+            b.pass_index,
+        )
+        assert (a.windows_combined, a.passes_combined, a.wind_compensated) == (
+            b.windows_combined,
+            b.passes_combined,
+            b.wind_compensated,
+        )
+        assert np.array_equal(a.spectrum.amplitude, b.spectrum.amplitude)
+
+
+def _same_pass_spectra(a: OnlineEstimator, b: OnlineEstimator) -> None:
+    assert len(a.pass_spectra) == len(b.pass_spectra)
+    for x, y in zip(a.pass_spectra, b.pass_spectra, strict=True):
+        assert x.n_windows == y.n_windows and np.array_equal(x.psd, y.psd)
+
+
+@pytest.mark.parametrize("config", [WINDOW, WELCH], ids=["window", "welch"])
+def test_without_hop_estimates_the_finals_are_the_same(config: EstimatorConfig) -> None:
+    """What scoring feeds: only the finals, those of the estimator with its hop estimates
+    (method window confirms a final's peaks against the last hop's)."""
+    data = _passes(3)
+    full, lean = OnlineEstimator(config), OnlineEstimator(config, hop_estimates=False)
+    with_hops = run(full, imu_first=True, data=data)
+    finals = run(lean, imu_first=True, data=data)
+    assert len(finals) == 3 and len(with_hops) > 3 * 10
+    _same_finals(with_hops, finals)
+    _same_pass_spectra(full, lean)
+    assert all(p.confirmed for e in finals for p in e.peaks)
+
+
+def test_without_hop_estimates_a_failed_final_leaves_its_latest_hop() -> None:
+    """A crossing whose final estimate fails (a non-finite sample after its 28 s hop) is
+    combined with the next through its latest hop that gave an estimate, with or without the
+    hop estimates."""
+    t_ns, force, odom_t, odom_x = _passes(2)
+    force[np.searchsorted(t_ns, 28_300_000_000), 1] = np.nan
+    data = (t_ns, force, odom_t, odom_x)
+    full, lean = OnlineEstimator(WELCH), OnlineEstimator(WELCH, hop_estimates=False)
+    with_hops = run(full, imu_first=True, data=data)
+    finals = run(lean, imu_first=True, data=data)
+    assert [e.pass_index for e in with_hops if e.final] == [1]  # the first final failed
+    assert finals[0].passes_combined == 2
+    _same_finals(with_hops, finals)
+    _same_pass_spectra(full, lean)
+
+
+def test_without_hop_estimates_a_wind_record_cleared_after_the_last_hop_is_still_read(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The anemometer jumps back in time between a crossing's last hop and its end (its
+    record cleared), and the final estimate fails (made to: a final of a car-removed record
+    does not fail by itself): the crossing's average is still its last hop's, with the wind
+    compensated from the record that hop had."""
+    t_ns, force, odom_t, odom_x = _passes(2)
+    rng = np.random.default_rng(5)
+    gyro = 1e-3 * rng.standard_normal((t_ns.size, 3))
+    wind_t = t_ns[::20]  # 10 Hz
+    wind = np.column_stack(
+        [-20.0 + rng.standard_normal(wind_t.size), 5.0 + rng.standard_normal((wind_t.size, 2))]
+    )
+    jump_at = int(np.searchsorted(t_ns, 30_200_000_000))  # last hop 30 s, off the deck 30.5 s
+    failed: list[int] = []
+
+    def final_fails_once(passes: list, rate_hz: float, config: object) -> object:
+        if not failed and passes[0][0].size > 25.2 * RATE_HZ:  # pass 0's final, no hop
+            failed.append(passes[0][0].size)
+            raise IdentifyError("made to fail")
+        return average_psd(passes, rate_hz, config)
+
+    monkeypatch.setattr(tracker, "average_psd", final_fails_once)
+
+    def feed(estimator: OnlineEstimator) -> list:
+        failed.clear()
+        out: list = []
+        j = k = 0
+        for i in range(t_ns.size):
+            while j < wind_t.size and wind_t[j] <= t_ns[i]:
+                out += estimator.add_anemometer(int(wind_t[j]), wind[j])
+                j += 1
+            if i == jump_at:  # one reading from 26 s before: the wind record starts again
+                out += estimator.add_anemometer(int(t_ns[i]) - 26_000_000_000, wind[0])
+            out += estimator.add_imu(int(t_ns[i]), force[i], gyro[i])
+            while k < odom_t.size and odom_t[k] <= t_ns[i]:
+                out += estimator.add_odometry(int(odom_t[k]), float(odom_x[k]))
+                k += 1
+        return out
+
+    config = EstimatorConfig(peak_count=2)
+    full = OnlineEstimator.for_scenario(config, preset("kph"))
+    lean = OnlineEstimator.for_scenario(config, preset("kph"), hop_estimates=False)
+    with_hops = feed(full)
+    finals = feed(lean)
+    assert [e.pass_index for e in with_hops if e.final] == [1]
+    assert all(e.wind_compensated for e in with_hops if e.pass_index == 0)
+    assert finals[0].passes_combined == 2
+    _same_finals(with_hops, finals)
+    _same_pass_spectra(full, lean)
