@@ -463,17 +463,28 @@ class OnlineEstimator:
 
     def _drain(self) -> list[Estimate]:
         """Analyse the pending IMU samples that odometry (and the anemometer, while it is
-        waited for) has reached: the hot path, one IMU sample at a time."""
-        out: list[Estimate] = []
+        waited for) has reached: the hot path, called for every sample of every stream."""
         pending = self._pending
         limit = self._last_odom_ns
         if limit is None or not pending:
-            return out
+            return []
         # an IMU sample later than the last anemometer reading waits for it, unless the IMU
         # is WIND_WAIT_NS ahead (neither stamp changes while draining)
         wind = self._last_wind_ns
-        if wind is not None and wind < limit and not self._wind_given_up(wind):
+        if (
+            wind is not None
+            and wind < limit
+            and (self._last_imu_ns is None or self._last_imu_ns - wind < WIND_WAIT_NS)
+        ):
             limit = wind
+        if pending[0][0] > limit:
+            return []
+        return self._analyse(limit)
+
+    def _analyse(self, limit: int) -> list[Estimate]:
+        """Analyse the pending IMU samples stamped up to ``limit``, one at a time."""
+        out: list[Estimate] = []
+        pending = self._pending
         cfg = self.config
         start_m, end_m = cfg.bridge_start_m, cfg.bridge_end_m
         min_window_s = cfg.min_window_s
@@ -528,10 +539,6 @@ class OnlineEstimator:
                 self._pass = crossing = _Pass()
             self._on_bridge = on_bridge
         return out
-
-    def _wind_given_up(self, last_wind_ns: int) -> bool:
-        """The IMU runs :data:`WIND_WAIT_NS` or more ahead of the last anemometer reading."""
-        return self._last_imu_ns is not None and self._last_imu_ns - last_wind_ns >= WIND_WAIT_NS
 
     def _final_estimate(self) -> Estimate | None:
         """The crossing's final estimate; without hop estimates, with what it depends on of
