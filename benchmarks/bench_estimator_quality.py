@@ -30,12 +30,15 @@ acceptance of issue #17 (perturbed model): L1 median error <= 1.5 % after one pa
 confirmations <= 5 % of final estimates.
 
 ``--figure PATH`` draws the error and the detection rate against the number of passes.
+``--driver`` runs ``campaigns/estimator_driver.toml`` instead: the same, with the test car
+driven by a person (a seeded +-10 % slow speed variation and a stop-and-go on every approach,
+:mod:`sim_core.vehicle.driver`).
 ``--out DIR`` keeps the rows (``--resume`` continues a campaign there; with every run done,
 the tables are made from the rows without simulating). Each 10-pass run simulates about 11
 minutes of the crossing (1-4 minutes of wall time on one core).
 
 Run: ``python benchmarks/bench_estimator_quality.py [--seeds 50] [--passes 10] [--jobs 2]
-[--scheduler ADDRESS] [--out DIR [--resume]] [--figure PATH]``.
+[--scheduler ADDRESS] [--out DIR [--resume]] [--figure PATH] [--driver]``.
 """
 
 from __future__ import annotations
@@ -59,7 +62,10 @@ from sim_core.campaign import Campaign, load  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_estimator_channels import run_on_dask, ssi_checked  # noqa: E402
 
-CAMPAIGN = Path(__file__).resolve().parent.parent / "campaigns" / "estimator_wind.toml"
+CAMPAIGNS = Path(__file__).resolve().parent.parent / "campaigns"
+CAMPAIGN = CAMPAIGNS / "estimator_wind.toml"
+#: The same with a person driving (``--driver``): +-10 % and a stop on every approach.
+DRIVER_CAMPAIGN = CAMPAIGNS / "estimator_driver.toml"
 PASS_COUNTS = (1, 2, 5, 10, 20)
 #: A confirmed peak within this fraction of a mode detects it (vbi_ros.results.MATCH_FRACTION).
 DETECT_FRACTION = 0.05
@@ -74,7 +80,7 @@ def campaign_for(args: argparse.Namespace, with_ssi: bool) -> Campaign:
     counts = [n for n in PASS_COUNTS if n <= args.passes]
     methods = [m for m in METHODS if with_ssi or m != "SSI-cov"]
     return load(
-        CAMPAIGN,
+        DRIVER_CAMPAIGN if args.driver else CAMPAIGN,
         grid={
             "seeds": {"first": args.first_seed, "count": args.seeds},
             "speed_kmh": [72.0],
@@ -253,7 +259,11 @@ def acceptance(stats: Mapping[tuple[str, str, int], Mapping[str, Any]]) -> list[
 
 
 def figure(
-    stats: Mapping[tuple[str, str, int], Mapping[str, Any]], seeds: int, path: Path
+    stats: Mapping[tuple[str, str, int], Mapping[str, Any]],
+    seeds: int,
+    path: Path,
+    *,
+    driven: bool = False,
 ) -> None:
     """Median error (10-90 % band) and detection rate against the number of passes."""
     import matplotlib
@@ -310,8 +320,9 @@ def figure(
             ax.set_xticks(list(PASS_COUNTS), [str(p) for p in PASS_COUNTS])
             ax.grid(True, which="both", alpha=0.3)
     axes[1, 0].legend(fontsize=7, loc="upper left")
+    speed = "72 km/h set, +-10 % and stop-and-go" if driven else "72 km/h"
     fig.suptitle(
-        f"KPH, 72 km/h, 20 m/s cross wind: {seeds} seeds; solid: the estimator's car model "
+        f"KPH, {speed}, 20 m/s cross wind: {seeds} seeds; solid: the estimator's car model "
         "perturbed, dotted: exact; stars: issue #17's targets",
         fontsize=9,
     )
@@ -332,6 +343,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, help="campaign directory (default: a new one)")
     parser.add_argument("--resume", action="store_true", help="continue the campaign in --out")
     parser.add_argument("--figure", type=Path, help="write the figure here (PNG)")
+    parser.add_argument(
+        "--driver",
+        action="store_true",
+        help="a person drives: campaigns/estimator_driver.toml's +-10 %% speed variation and "
+        "stop-and-go (sim_core.vehicle.driver)",
+    )
     args = parser.parse_args([] if argv is None and __name__ != "__main__" else argv)
     campaign = campaign_for(args, ssi_checked())
     done, out = run_on_dask(campaign, args, "bench_estimator_quality_")
@@ -343,7 +360,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     seeds = len(rows) - len(failed)
     print("\n".join(report(stats, seeds)))
     if args.figure is not None and stats:
-        figure(stats, seeds, args.figure)
+        figure(stats, seeds, args.figure, driven=args.driver)
         print(f"  figure: {args.figure}")
     print(
         f"  ({done.wall_s:.0f} s wall for {len(done.rows) - done.skipped} runs on "

@@ -144,6 +144,7 @@ def test_the_shipped_campaign_files_load() -> None:
     sizes = {p.stem: len(load(p).runs) for p in sorted(root.glob("*.toml"))}
     assert sizes == {
         "change_detection": 4,
+        "estimator_driver": 50,
         "estimator_quality": 10,
         "estimator_wind": 50,
         "quick": 4,
@@ -152,6 +153,8 @@ def test_the_shipped_campaign_files_load() -> None:
     wind = load(root / "estimator_wind.toml").runs[0]
     assert wind.pass_counts == (1, 2, 5, 10) and wind.car_models == ("perturbed", "exact")
     assert wind.scenario.test_car.passes == 10
+    driven = load(root / "estimator_driver.toml").runs[0].scenario
+    assert driven.driver.enabled and driven.driver.stop_and_go and driven.test_car.passes == 5
 
 
 def test_pass_counts_and_car_models_are_checked(tmp_path: Path) -> None:

@@ -35,10 +35,12 @@ def _params_file(tmp_path: Path) -> Path:
     return path
 
 
-def test_graph_streams_equal_the_offline_run(ros_env: dict[str, str], tmp_path: Path) -> None:
-    """IMU at its rate with no gap, gravity at rest, continuous odometry, GNSS on the datum,
-    and every IMU sample equal to ``vbi simulate``'s for the same seed."""
-    duration_s = 4.0
+def _streams(
+    ros_env: dict[str, str], tmp_path: Path, source: list[str], duration_s: float
+) -> dict[str, np.ndarray]:
+    """What the test listener heard of a ``vbi launch`` (factor 0) of ``source``
+    (``--preset NAME`` or ``--scenario FILE``) for ``duration_s``; the graph must end by
+    itself with every node's exit code 0."""
     out = tmp_path / "streams.npz"
     count = round(duration_s * 200.0) + 1
     listener = start_process(
@@ -46,18 +48,9 @@ def test_graph_streams_equal_the_offline_run(ros_env: dict[str, str], tmp_path: 
     )
     launch = start_process(
         [
-            "-m",
-            "vbi_ros.cli.main",
-            "launch",
-            "--preset",
-            "kph",
-            "--real-time-factor",
-            "0",
-            "--duration",
-            str(duration_s),
-            "--params",
-            str(_params_file(tmp_path)),
-            "--json",
+            *("-m", "vbi_ros.cli.main", "launch", *source),
+            *("--real-time-factor", "0", "--duration", str(duration_s)),
+            *("--params", str(_params_file(tmp_path)), "--json"),
         ],
         ros_env,
     )
@@ -76,7 +69,15 @@ def test_graph_streams_equal_the_offline_run(ros_env: dict[str, str], tmp_path: 
     assert summary["exit_codes"] == {"wind": 0, "simulator": 0, "estimator": 0}, launch_err
     assert "did not stop" not in launch_err
     assert out.exists(), listener_out + listener_err
-    got = np.load(out)
+    return dict(np.load(out))
+
+
+def test_graph_streams_equal_the_offline_run(ros_env: dict[str, str], tmp_path: Path) -> None:
+    """IMU at its rate with no gap, gravity at rest, continuous odometry, GNSS on the datum,
+    and every IMU sample equal to ``vbi simulate``'s for the same seed."""
+    duration_s = 4.0
+    count = round(duration_s * 200.0) + 1
+    got = _streams(ros_env, tmp_path, ["--preset", "kph"], duration_s)
 
     rate_hz = 200.0
     step_ns = round(1e9 / rate_hz)
@@ -104,6 +105,28 @@ def test_graph_streams_equal_the_offline_run(ros_env: dict[str, str], tmp_path: 
     truth = got["odom_xyz"][np.searchsorted(odom_t, gnss_t)]
     assert np.max(np.abs(back[:, :2] - truth[:, :2])) < 0.1
     assert np.std(back[:, 0] - truth[:, 0]) > 1e-3  # the noise is there
+
+
+def test_a_driven_car_streams_equal_the_offline_run(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """A scenario file with a driver (sim_core.vehicle.driver): the node graph carries the
+    drive, the odometry's stations and the IMU equal the offline run's, and the car does not
+    hold a constant speed."""
+    scenario_file = tmp_path / "driven.toml"
+    scenario_file.write_text(
+        'preset = "kph"\n[test_car]\nstart_x_m = -400.0\n'
+        "[driver]\nenabled = true\nstop_and_go = true\n",
+        encoding="utf-8",
+    )
+    duration_s = 4.0
+    got = _streams(ros_env, tmp_path, ["--scenario", str(scenario_file)], duration_s)
+    offline = run_crossing(scenario_module.load(scenario_file), duration_s=duration_s)
+    np.testing.assert_array_equal(got["imu_force"], offline.imu_specific_force_mps2)
+    x = got["odom_xyz"][:, 0]
+    np.testing.assert_array_equal(x, offline.x_m[::4])
+    steps = np.diff(x)
+    assert steps.max() - steps.min() > 1e-3  # +-10 % about 0.4 m per 20 ms: not a metronome
 
 
 def test_killing_the_wind_node_stops_the_graph(ros_env: dict[str, str]) -> None:
