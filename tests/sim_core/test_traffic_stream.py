@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 from sim_core.scenario import preset
-from sim_core.vbi.simulate import CrossingSimulation, run_crossing, traffic_stream
+from sim_core.vbi.simulate import (
+    CrossingSimulation,
+    TrafficStream,
+    run_crossing,
+    traffic_stream,
+)
 from sim_core.vehicle.config import TrafficConfig
 from sim_core.vehicle.errors import VehicleError
 from sim_core.vehicle.model import VehicleGroup, VehicleModel
@@ -36,6 +41,19 @@ def test_a_single_kph_crossing_steps_every_vehicle_from_the_start() -> None:
     assert stream.starts_m.max() + KPH.traffic.spacing_m > DECK_M + reach
 
 
+def _ring(traffic: TrafficConfig, stream: TrafficStream) -> VehicleGroup:
+    """The stream's vehicles as the simulation steps them, on 5 ms steps."""
+    return VehicleGroup(
+        VehicleModel.from_config(traffic),
+        start_x_m=stream.starts_m,
+        speed_mps=traffic.speed_mps,
+        lane_offset_m=traffic.lane_offset_m,
+        dt_s=0.005,
+        loop_m=stream.loop_m,
+        loop_start_m=stream.loop_start_m,
+    )
+
+
 @pytest.mark.parametrize("t_s", [0.0, 1.234, 47.0, 400.005])
 def test_a_long_run_holds_the_stream_near_the_deck_in_a_ring(t_s: float) -> None:
     traffic = KPH.traffic
@@ -47,15 +65,7 @@ def test_a_long_run_holds_the_stream_near_the_deck_in_a_ring(t_s: float) -> None
     high = stream.loop_start_m + stream.loop_m
     assert high == pytest.approx(DECK_M + traffic.wheelbase_m)
     assert -stream.loop_start_m >= traffic.speed_mps * traffic.approach_s
-    group = VehicleGroup(
-        VehicleModel.from_config(traffic),
-        start_x_m=stream.starts_m,
-        speed_mps=traffic.speed_mps,
-        lane_offset_m=traffic.lane_offset_m,
-        dt_s=0.005,
-        loop_m=stream.loop_m,
-        loop_start_m=stream.loop_start_m,
-    )
+    group = _ring(traffic, stream)
     x = np.sort(group.positions_m(t_s))
     expected = _stream_stations(traffic, t_s, stream.loop_start_m, high)
     np.testing.assert_allclose(x, expected, atol=1e-9)
@@ -65,15 +75,7 @@ def test_a_long_run_holds_the_stream_near_the_deck_in_a_ring(t_s: float) -> None
 def test_a_slot_is_replaced_once_per_lap() -> None:
     traffic = KPH.traffic
     stream = traffic_stream(traffic, DECK_M, 650.0)
-    group = VehicleGroup(
-        VehicleModel.from_config(traffic),
-        start_x_m=stream.starts_m,
-        speed_mps=traffic.speed_mps,
-        lane_offset_m=traffic.lane_offset_m,
-        dt_s=0.005,
-        loop_m=stream.loop_m,
-        loop_start_m=stream.loop_start_m,
-    )
+    group = _ring(traffic, stream)
     times = np.arange(0, 130001) * 0.005
     replaced = np.diff(group.laps(times), axis=0) != 0
     lap_s = stream.loop_m / traffic.speed_mps
