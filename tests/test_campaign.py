@@ -145,6 +145,7 @@ def test_the_shipped_campaign_files_load() -> None:
     assert sizes == {
         "change_detection": 4,
         "estimator_driver": 50,
+        "estimator_quiet_imu": 20,
         "estimator_quality": 10,
         "estimator_wind": 50,
         "quick": 4,
