@@ -1,6 +1,6 @@
 """Speed of the wind/VBI solver (``make bench``): the stepping's cost per step and real-time
-factor, where a KPH crossing's wall time goes, and a whole ``vbi simulate --preset kph``
-process; yang2004 and the full FE model for comparison.
+factor, where a KPH crossing's wall time goes, a ten-pass run (a campaign's), and a whole
+``vbi simulate --preset kph`` process; yang2004 and the full FE model for comparison.
 
 Issue #21's figures: the stepping at least 100 times real time on the KPH default (60
 modes, 19 traffic vehicles, 5 ms steps: about 50 us per step, IMU sample included), and
@@ -155,6 +155,15 @@ def main() -> None:
         if name == "kph" and basis == "modal":
             print(_parts(runs), flush=True)
             print(crossing_phases(), flush=True)
+    # A campaign's run: ten passes there and back (440 s), the traffic in its ring of slots
+    # (sim_core.vbi.simulate.traffic_stream: 23 trucks instead of 160).
+    kph = preset("kph")
+    passes = kph.replace(
+        test_car=kph.test_car.replace(passes=10, return_passes=True, pass_gap_s=20.0)
+    )
+    model = build_bridge(passes.bridge)
+    runs = [stepping(passes, model, None) for _ in range(REPEATS)]
+    print(_line("kph 10 passes", runs), flush=True)
     walls = whole_process()
     print(
         f"vbi simulate --preset kph, whole process (start-up, wind field, modes, crossing, "
