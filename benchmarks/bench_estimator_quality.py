@@ -34,8 +34,9 @@ confirmations <= 5 % of final estimates.
 driven by a person (a seeded +-10 % slow speed variation and a stop-and-go on every approach,
 :mod:`sim_core.vehicle.driver`).
 ``--out DIR`` keeps the rows (``--resume`` continues a campaign there; with every run done,
-the tables are made from the rows without simulating). Each 10-pass run simulates about 11
-minutes of the crossing (1-4 minutes of wall time on one core).
+the tables are made from the rows without simulating). Each 10-pass run simulates 440 s
+(about 25 s of wall time on one core, scoring included); the 50 take about 11 minutes on two
+workers.
 
 Run: ``python benchmarks/bench_estimator_quality.py [--seeds 50] [--passes 10] [--jobs 2]
 [--scheduler ADDRESS] [--out DIR [--resume]] [--figure PATH] [--driver]``.
