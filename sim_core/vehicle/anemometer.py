@@ -71,13 +71,21 @@ class AnemometerModel:
         docstring; ``velocity_level_mps``: the mass centre's (forward, sway, bounce) rates)."""
         h = 1.0 if heading >= 0 else -1.0
         w = np.asarray(wind_map_mps, dtype=np.float64)
-        omega = np.array([roll_rate_rps, pitch_rate_rps, 0.0])
-        head_velocity = np.asarray(velocity_level_mps, dtype=np.float64) + np.cross(
-            omega, np.asarray(self.mount_m)
+        base = np.asarray(velocity_level_mps, dtype=np.float64)
+        rx, ry, rz = self.mount_m
+        # omega x r with omega = (roll rate, pitch rate, 0), then alpha x level with alpha =
+        # (roll, pitch, 0): the cross products written out (a 3-vector np.cross costs ~20 us)
+        head = (
+            float(base[0]) + pitch_rate_rps * rz,
+            float(base[1]) - roll_rate_rps * rz,
+            float(base[2]) + (roll_rate_rps * ry - pitch_rate_rps * rx),
         )
-        level = np.array([h * w[0], h * w[1], w[2]]) - head_velocity
-        alpha = np.array([roll_rad, pitch_rad, 0.0])
-        return np.asarray(level - np.cross(alpha, level), dtype=np.float64)
+        lx = h * float(w[0]) - head[0]
+        ly = h * float(w[1]) - head[1]
+        lz = float(w[2]) - head[2]
+        return np.array(
+            [lx - pitch_rad * lz, ly + roll_rad * lz, lz - (roll_rad * ly - pitch_rad * lx)]
+        )
 
     def measure(self, relative_body_mps: NDArray[np.float64]) -> NDArray[np.float64]:
         """The reading (3,), m/s, of the true relative air velocity ``relative_body_mps``."""
