@@ -94,6 +94,9 @@ def campaign_for(args: argparse.Namespace, with_ssi: bool) -> Campaign:
     }
     if args.road_class is not None:
         base["road"] = {"roughness_class": args.road_class}
+    if args.driver:  # a person at the wheel, with the approach a stop needs
+        base["test_car"]["start_x_m"] = -400.0
+        base["driver"] = {"enabled": True, "stop_and_go": True}
     methods = ["estimator", "no-cancel", "paper"] + (["SSI-cov"] if with_ssi else [])
     score = {"channels": list(args.channel), "methods": methods}
     return load(CAMPAIGN, grid=grid, base=base, score=score)
@@ -257,6 +260,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     )
     parser.add_argument(
         "--road-class", default=None, help="ISO 8608 class of the road (default: the preset's)"
+    )
+    parser.add_argument(
+        "--driver",
+        action="store_true",
+        help="a person drives (+-10 %% speed and a stop-and-go on every approach from 400 m "
+        "back: sim_core.vehicle.driver)",
     )
     parser.add_argument("--jobs", type=int, default=2, help="LocalCluster workers")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler")
