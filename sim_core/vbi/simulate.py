@@ -40,7 +40,7 @@ from sim_core.vehicle.anemometer import AnemometerModel
 from sim_core.vehicle.config import TestCarConfig, TrafficConfig
 from sim_core.vehicle.imu import ImuModel
 from sim_core.vehicle.model import DIRECTION_Y, DIRECTION_Z, VehicleGroup, VehicleModel
-from sim_core.vehicle.passes import Pass, pass_at, passes_end_s, run_end_s, scenario_passes
+from sim_core.vehicle.passes import Pass, pass_at, passes_end_s, scenario_passes
 
 ProgressCallback = Callable[[float, float, str], None]
 
@@ -131,16 +131,6 @@ class CrossingResult:
 
 #: Steps of a driven car's kinematics tabulated at once for its samples.
 _DRIVEN_STEPS = 400
-
-
-def crossing_time_s(
-    car: TestCarConfig, deck_length_m: float, scenario: Any | None = None
-) -> float:
-    """Time at which the test car's last wheel leaves the deck on its last pass, s (with
-    the ``scenario``'s driver, if given)."""
-    if scenario is None:
-        return run_end_s(car, deck_length_m)
-    return passes_end_s(scenario_passes(scenario, deck_length_m), car, deck_length_m)
 
 
 @dataclass(frozen=True)
