@@ -13,24 +13,19 @@ from __future__ import annotations
 from typing import Any
 
 from sim_core.kernels._jit import helper, kernel
+from sim_core.kernels.wind import interp_at
 
 
 @helper
 def bracket(grid: Any, value: float) -> tuple[int, float]:
     """Left index i and weight a of ``value`` on ``grid`` (clamped to its ends):
-    ``numpy.searchsorted(grid, v, side="right") - 1`` limited to [0, n - 2]."""
+    ``numpy.searchsorted(grid, v, side="right") - 1`` limited to [0, n - 2], found by
+    :func:`~sim_core.kernels.wind.interp_at` on the strictly increasing grid."""
     n = grid.size
     if n == 1:
         return 0, 0.0
     clipped = min(max(value, grid[0]), grid[n - 1])
-    low, high = 0, n  # first index with grid[index] > clipped lies in [low, high]
-    while low < high:
-        middle = (low + high) // 2
-        if grid[middle] <= clipped:
-            low = middle + 1
-        else:
-            high = middle
-    index = min(max(low - 1, 0), n - 2)
+    index = min(max(interp_at(clipped, grid), 0), n - 2)
     return index, (clipped - grid[index]) / (grid[index + 1] - grid[index])
 
 
