@@ -80,11 +80,14 @@ class DriverConfig(ConfigBase):
         """Duration of the raised-cosine start to ``speed_mps``, s."""
         return math.pi * speed_mps / (2.0 * self.accelerating_mps2)
 
-    def approach_needed_m(self, speed_mps: float) -> float:
-        """Road before the deck that a stop needs: the stop distance plus the braking
-        distance ``v0 T_b / 2`` (and the variation's largest shift of it), m."""
-        shift = speed_mps * self.variation_fraction * 1.5 * self.variation_period_s / math.pi
-        return self.stop_distance_m + 0.5 * speed_mps * self.braking_s(speed_mps) + shift
+    def braking_distance_m(self, speed_mps: float) -> float:
+        """Distance of the raised-cosine braking from ``speed_mps``, ``v0 T_b / 2``, m."""
+        return 0.5 * speed_mps * self.braking_s(speed_mps)
+
+    def stop_shift_m(self, speed_mps: float) -> float:
+        """The largest shift of the stop by the slow variation, ``v0 a T_max / pi`` with
+        the longest period ``1.5 variation_period_s``, m."""
+        return speed_mps * self.variation_fraction * 1.5 * self.variation_period_s / math.pi
 
 
 def driver_for_preset(name: str) -> DriverConfig:
@@ -260,8 +263,9 @@ def draw_profile(
     stop_at_m: float | None,
     end_s: float,
 ) -> DriveProfile:
-    """One pass's drive: the variation's draws, and a stop when ``stop_at_m`` (the distance
-    from the car's t = 0 station to where it should stand) is given.
+    """One pass's drive, tabulated to ``end_s``: the variation's draws, and a stop when
+    ``stop_at_m`` (the distance from the car's t = 0 station to where it should stand) is
+    given.
 
     The braking starts where a constant v0 would bring the car to its stop within the
     braking distance ``v0 T_b / 2``; the draws are made in a fixed order (periods, phases,
@@ -275,22 +279,21 @@ def draw_profile(
     amplitudes = driver.variation_fraction * weights / weights.sum()
     stop = None
     if driver.stop_and_go and stop_at_m is not None:
-        braking = driver.braking_s(speed_mps)
-        brake_s = (stop_at_m - 0.5 * speed_mps * braking) / speed_mps
+        braking_m = driver.braking_distance_m(speed_mps)
+        brake_s = (stop_at_m - braking_m) / speed_mps
         if brake_s < 0.0:
             raise ConfigError(
                 f"driver.stop_and_go: the car must brake {-brake_s:.1f} s before its start "
-                f"(it needs {0.5 * speed_mps * braking + driver.stop_distance_m:.0f} m of road "
+                f"(it needs {braking_m + driver.stop_distance_m:.0f} m of road "
                 f"before the deck at {speed_mps:g} m/s; move test_car.start_x_m back or "
                 "lower stop_distance_m)"
             )
         stop = Stop(
             brake_s=brake_s,
-            braking_s=braking,
+            braking_s=driver.braking_s(speed_mps),
             standstill_s=standstill,
             start_duration_s=driver.starting_s(speed_mps),
         )
-        end_s = end_s + stop.delay_s
     return DriveProfile(
         speed_mps=speed_mps,
         amplitudes=amplitudes,

@@ -64,8 +64,7 @@ def test_a_stop_and_go_stands_still_then_goes_on_smoothly() -> None:
     assert standing[-1] == pytest.approx(stop.go_s, abs=0.006)
     assert 0.5 * STOPPING.stop_s <= stop.standstill_s <= 1.5 * STOPPING.stop_s
     # it stands about where it should (the slow variation shifts the stop, within its bound)
-    shift = STOPPING.approach_needed_m(V0) - STOPPING.stop_distance_m - 0.5 * V0 * stop.braking_s
-    assert abs(float(drive.travelled(stop.halt_s)) - 400.0) <= shift
+    assert abs(float(drive.travelled(stop.halt_s)) - 400.0) <= STOPPING.stop_shift_m(V0)
     assert np.all(np.diff(drive.travelled(t)) >= -1e-9)  # rounding while it stands
     # continuous acceleration (finite jerk), at most the peak braking / starting rates
     a = drive.acceleration(t)
