@@ -3,12 +3,15 @@ and a bag that a SIGKILL cut short is made whole by ``reindex``."""
 
 from __future__ import annotations
 
+import json
 import re
 import signal
+import subprocess
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
@@ -16,7 +19,9 @@ from vbi_ros import names
 from vbi_ros.bag import BagReader, reindex
 from vbi_ros.bag.writer import METADATA_FILE
 
+from tests.conftest import REPO
 from tests.ros.conftest import Watched, mcap_counts, reader_counts, rosbags_counts
+from tests.test_cli import VBI
 
 pytestmark = pytest.mark.ros
 
@@ -55,6 +60,19 @@ def record(spawn: Callable[[list[str]], Watched], bag: Path) -> tuple[Watched, W
     publisher.wait_for(lambda line: line == f"published {STEPS}", "the publisher finish")
     recorder.wait_for(recorded_all, f"{STEPS} messages on each stream in the recorder")
     return recorder, publisher
+
+
+def info_counts(bag: Path) -> dict[str, int]:
+    """Messages per topic as the ``vbi info --json`` command reports them."""
+    info = subprocess.run(
+        [VBI, "info", str(bag), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+        cwd=REPO,
+    )
+    return {t["name"]: t["count"] for t in json.loads(info.stdout)["topics"]}
 
 
 def assert_readable_everywhere(bag: Path, expected: dict[str, int]) -> None:
@@ -119,18 +137,100 @@ def test_a_killed_recorder_leaves_a_bag_that_reindex_recovers(
     assert_readable_everywhere(result.output, EXPECTED)
 
 
+# A second IMU publisher with other QoS than the first's (transient local, depth 7: still
+# matched by the recorder's reliable, volatile subscription), started once the recorder has
+# registered the topic; it publishes LATE_STEPS samples, then idles until SIGINT.
+LATE_STEPS = 200
+LATE_PUBLISHER = f"""
+import time
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from vbi_ros import conversions, names
+
+rclpy.init()
+node = rclpy.create_node("late_imu")
+profile = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=7,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+pub = node.create_publisher(conversions.Imu, names.IMU, profile)
+try:
+    while pub.get_subscription_count() < 1:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    for i in range({LATE_STEPS}):
+        msg = conversions.imu_message(
+            i, (0.0, 0.0, 9.81), (0.0, 0.0, 0.0), accel_variance_m2ps4=1e-4,
+            gyro_variance_r2ps2=1e-6,
+        )
+        pub.publish(msg)
+        time.sleep(0.002)
+    print("published {LATE_STEPS}", flush=True)
+    while rclpy.ok():
+        rclpy.spin_once(node, timeout_sec=0.1)
+except (KeyboardInterrupt, ExternalShutdownException):
+    pass
+"""
+
+
+def test_a_late_publisher_with_other_qos_leaves_the_registered_qos_and_every_count(
+    spawn: Callable[[list[str]], Watched], tmp_path: Path
+) -> None:
+    """As rosbag2's recorder, the offered QoS of a topic are those of its registration: a
+    publisher that joins later with other QoS changes neither metadata.yaml's list nor the
+    MCAP channel's, and rosbags (which pairs the two), the mcap library and ``vbi info`` all
+    count every message of both publishers (rosbags read none of a topic whose lists
+    differed)."""
+    bag = tmp_path / "late"
+    recorder, first = record(spawn, bag)
+    late = spawn(["-c", LATE_PUBLISHER])
+    late.wait_for(lambda line: line == f"published {LATE_STEPS}", "the late publisher finish")
+    recorder.wait_for(
+        lambda line: counts_in(line).get(names.IMU) == STEPS + LATE_STEPS,
+        "both publishers' IMU samples recorded",
+    )
+    assert recorder.stop() == 0, "\n".join(recorder.lines[-40:])
+    late.stop()
+    first.stop()
+    metadata = yaml.safe_load((bag / METADATA_FILE).read_text())["rosbag2_bagfile_information"]
+    (imu,) = [
+        t["topic_metadata"]
+        for t in metadata["topics_with_message_count"]
+        if t["topic_metadata"]["name"] == names.IMU
+    ]
+    in_yaml = imu["offered_qos_profiles"]
+    mcap = next(bag.glob("*.mcap"))
+    with mcap.open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None
+    (channel,) = [c for c in summary.channels.values() if c.topic == names.IMU]
+    in_channel = yaml.safe_load(channel.metadata["offered_qos_profiles"])
+    # The registration's one profile (the first publisher's), in both places.
+    assert in_yaml == in_channel and len(in_yaml) == 1
+    assert (in_yaml[0]["reliability"], in_yaml[0]["durability"]) == ("reliable", "volatile")
+    in_info = info_counts(bag)
+    assert in_info == {**EXPECTED, names.IMU: STEPS + LATE_STEPS}
+    assert rosbags_counts(bag) == mcap_counts(bag) == reader_counts(bag) == in_info
+
+
 @pytest.mark.slow  # about 15 s: the graph's start-up, then 3 s of sim time
 def test_launch_records_a_split_compressed_filtered_bag(
     spawn: Callable[[list[str]], Watched], tmp_path: Path
 ) -> None:
     """``vbi launch --record`` with rosbag2's split, compression and exclude options: every
-    reader counts the same messages per topic on the split bag, without the excluded ones."""
+    reader (rosbags, the mcap library, ``vbi info``) counts the same messages per topic on
+    the split bag, without the excluded ones. With an estimator beside the simulator,
+    ``/diagnostics`` has a second publisher that the recorder meets after registering the
+    topic (rosbags once read none of its messages)."""
     bag = tmp_path / "live"
     excluded = [names.WIND_FIELD_CLOUD, names.TF_STATIC]
     launch = spawn(
         [
             *("-m", "vbi_ros.cli.main", "launch", "--preset", "yang2004"),
-            *("--real-time-factor", "0", "--duration", "3", "--nodes", "wind,simulator"),
+            *("--real-time-factor", "0", "--duration", "3"),
+            *("--nodes", "wind,simulator,estimator_vertical"),
             *("--record", str(bag), "--max-bag-duration", "1", "--compression", "lz4"),
             *("--exclude-topics", *excluded),
         ]
@@ -144,8 +244,15 @@ def test_launch_records_a_split_compressed_filtered_bag(
     assert [p.name for p in files] == [f"live_{i}.mcap" for i in range(len(files))]
     assert len(files) >= 2
     counts = reader_counts(bag)
-    assert counts == rosbags_counts(bag) == mcap_counts(bag)
+    assert counts == info_counts(bag)
+    # The estimator's topics are registered with no message in 3 s: those readers count
+    # only the messages they find.
+    assert rosbags_counts(bag) == mcap_counts(bag) == {t: n for t, n in counts.items() if n}
     assert counts[names.CLOCK] == counts[names.IMU] == 601  # 3 s at 200 Hz, both ends
+    publishers = json.loads(BagReader(bag).metadata["custom_data"]["publishers"])
+    # Two publishers (a node's name may still be unknown when its endpoint is discovered).
+    assert len(publishers[names.DIAGNOSTICS]) == 2
+    assert counts[names.DIAGNOSTICS] >= 2
     assert not set(excluded) & set(counts)
     reader = BagReader(bag)
     assert reader.complete and reader.compression == "lz4" and not reader.warnings
