@@ -206,6 +206,66 @@ def test_bridge_markers_draw_the_model(messages: Messages) -> None:
     assert len(messages[names.BRIDGE_MARKERS]) >= DURATION_S * 5.0
 
 
+def test_the_deflected_deck_and_the_traffic_are_the_solver_s_at_each_marker_stamp(
+    messages: Messages,
+) -> None:
+    """The same crossing run offline (``CrossingSimulation``, whose samples the simulator node
+    publishes bit for bit): at every marker instant (every ``markers_rate_hz``-th of the IMU
+    instants, and the initial state at 0), the drawn deck is the deck axis displaced
+    ``deflection_scale`` times the solver's deck displacement of that instant, and the traffic
+    boxes are the ring's vehicles on the deck then. A marker drawn from another step's state
+    (the node publishes its samples in bursts, a few steps after they are computed) differs by
+    far more than the tolerance."""
+    from vbi_ros.nodes.simulator_node import (
+        DEFLECTION_SCALE,
+        MARKERS_RATE_HZ,
+        bridge_scene,
+        structural_model,
+    )
+
+    from sim_core.vbi.simulate import CrossingSimulation
+
+    scenario = scenario_module.preset("kph")
+    sim = CrossingSimulation(scenario, duration_s=DURATION_S)
+    scene = bridge_scene(sim)
+    model = structural_model(sim)
+    deck = model.deck_node_ids()
+    every = round(scenario.imu.rate_hz / MARKERS_RATE_HZ)
+    traffic = [lane.group for lane in sim.solver.lanes if lane.group not in sim.car_groups]
+    expected: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def take(k: int, t_s: float) -> None:
+        if k % every:
+            return
+        u = model.full_displacement(sim.bridge.full_displacement())[deck, :3]
+        x = np.concatenate([group.positions_m(t_s) for group in traffic])
+        on_deck = np.sort(x[(x >= 0.0) & (x <= sim.deck_length_m)])
+        expected[round(t_s * 1e9)] = (scene.deck_xyz + DEFLECTION_SCALE * u, on_deck)
+
+    sim.initialise()
+    take(0, 0.0)
+    k = 1
+    while not sim.done:
+        sample = sim.step()
+        if sample is not None:
+            take(k, sample.t_s)
+            k += 1
+
+    (_t, first), *published = messages[names.BRIDGE_MARKERS]
+    # The first, at start-up, draws the undeformed deck (before the initial state is solved).
+    shape = next(m for m in first.markers if m.ns == "deck_deflected")
+    assert [(p.x, p.y, p.z) for p in shape.points] == [tuple(r) for r in scene.deck_xyz]
+    drawn = {stamp_ns(m.markers[0].header): m for _t, m in published}
+    assert set(drawn) == set(expected)
+    for t_ns, (shape_m, boxes_x) in expected.items():
+        by_ns = {m.ns: m for m in drawn[t_ns].markers}
+        points = np.array([[p.x, p.y, p.z] for p in by_ns["deck_deflected"].points])
+        np.testing.assert_allclose(points, shape_m, rtol=0.0, atol=1e-6, err_msg=str(t_ns))
+        assert np.abs(points - scene.deck_xyz).max() > 1.0  # drawn: mm of the real deck
+        boxes = np.array([p.x for p in by_ns["traffic"].points])
+        np.testing.assert_allclose(np.sort(boxes), boxes_x, rtol=0.0, atol=1e-9)
+
+
 @pytest.mark.skipif(
     shutil.which("node") is None or not (JS / "node_modules").is_dir(),
     reason="Foxglove's decoding libraries are not installed (make js)",
