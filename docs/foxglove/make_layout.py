@@ -4,15 +4,16 @@ Built with foxglove-sdk's own layout types (:mod:`foxglove.layouts`), so that th
 Foxglove reads: the 3D scene (the bridge's markers, the car's frames from ``/tf``, its odometry
 pose, the wind cloud coloured by its lateral speed ``v``) in ``map`` following ``base_link``;
 the GNSS track on a map; the IMU's lateral and vertical specific force; the estimator's
-lateral spectrum (the latest message, against frequency); the identified peak frequencies
-against the model's lateral modes of ``/bridge/modes`` (by index); and the estimated
-frequencies over time.
+lateral spectrum (the latest message, against its bin index: a Spectrum has no frequency
+array to plot against); the identified peak frequencies against the model's lateral modes of
+``/bridge/modes`` (by index); and the estimated frequencies over time.
 """
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 import foxglove.layouts as fl
 
@@ -48,7 +49,7 @@ def scene() -> fl.ThreeDeePanel:
     )
 
 
-def plot(title: str, series: list[fl.PlotSeries], **config: object) -> fl.PlotPanel:
+def plot(title: str, series: list[fl.PlotSeries], **config: Any) -> fl.PlotPanel:
     return fl.PlotPanel(title=title, config=fl.PlotConfig(paths=series, **config))
 
 

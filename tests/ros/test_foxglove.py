@@ -15,13 +15,16 @@ import json
 import re
 import struct
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import pytest
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 from vbi_ros import names
+from vbi_ros.bag import BagReader
 
+from tests.conftest import REPO
 from tests.ros.conftest import Watched
 
 pytestmark = pytest.mark.ros
@@ -35,11 +38,16 @@ WANTED = {
     names.TF: "tf2_msgs/msg/TFMessage",
     names.BRIDGE_MARKERS: "visualization_msgs/msg/MarkerArray",
 }
+STATIC_TYPE = "tf2_msgs/msg/TFMessage"
 IMU_MESSAGES = 100
+#: The committed sample bag (``make bag``), for a replay.
+SAMPLE = REPO / "bags" / "kph_72kmh_crosswind"
 
 
-async def watch(port: int, timeout_s: float = 120.0) -> tuple[dict[str, Any], dict[str, list]]:
-    """Connect, wait for the WANTED channels, subscribe to them, and decode messages until
+async def watch(
+    port: int, wanted: dict[str, str] = WANTED, timeout_s: float = 120.0
+) -> tuple[dict[str, Any], dict[str, list]]:
+    """Connect, wait for the ``wanted`` channels, subscribe to them, and decode messages until
     there are IMU_MESSAGES IMU messages and at least one of each other topic.
 
     Returns the advertised channels by topic and the decoded messages by topic.
@@ -50,7 +58,7 @@ async def watch(port: int, timeout_s: float = 120.0) -> tuple[dict[str, Any], di
     assert ws.selected_subprotocol == SUBPROTOCOL
     channels: dict[str, Any] = {}
     decoders: dict[int, tuple[str, Callable[[bytes], Any]]] = {}
-    received: dict[str, list] = {topic: [] for topic in WANTED}
+    received: dict[str, list] = {topic: [] for topic in wanted}
     factory = DecoderFactory()
 
     def done() -> bool:
@@ -72,7 +80,7 @@ async def watch(port: int, timeout_s: float = 120.0) -> tuple[dict[str, Any], di
                 if data["op"] != "advertise":
                     continue
                 for channel in data["channels"]:
-                    if channel["topic"] not in WANTED or channel["topic"] in channels:
+                    if channel["topic"] not in wanted or channel["topic"] in channels:
                         continue
                     channels[channel["topic"]] = channel
                     sub_id = len(decoders) + 1
@@ -82,9 +90,9 @@ async def watch(port: int, timeout_s: float = 120.0) -> tuple[dict[str, Any], di
                         encoding=channel["schemaEncoding"],
                         data=channel["schema"].encode("utf-8"),
                     )
-                    decode = factory.decoder_for(channel["encoding"], schema)
-                    assert decode is not None, channel["topic"]
-                    decoders[sub_id] = (channel["topic"], decode)
+                    decoder = factory.decoder_for(channel["encoding"], schema)
+                    assert decoder is not None, channel["topic"]
+                    decoders[sub_id] = (channel["topic"], decoder)
                     await ws.write_message(
                         json.dumps(
                             {
@@ -98,39 +106,29 @@ async def watch(port: int, timeout_s: float = 120.0) -> tuple[dict[str, Any], di
     return channels, received
 
 
-def test_the_live_graph_is_served_to_foxglove(spawn: Callable[[list[str]], Watched]) -> None:
-    launch = spawn(
-        [
-            "-m",
-            "vbi_ros.cli.main",
-            "launch",
-            "--preset",
-            "kph",
-            "--nodes",
-            "wind,simulator,foxglove",
-            "--real-time-factor",
-            "1",
-            "--duration",
-            "60",
-            "--foxglove-port",
-            "0",
-        ]
+def served_port(process: Watched) -> int:
+    """The port that the foxglove node of ``process`` logs that it serves on."""
+    line = process.wait_for(
+        lambda text: "Foxglove WebSocket server on ws://" in text, "the server"
     )
-    line = launch.wait_for(lambda text: "Foxglove WebSocket server on ws://" in text, "the server")
     match = re.search(r"ws://127\.0\.0\.1:(\d+)", line)
     assert match is not None, line
-    channels, received = asyncio.run(watch(int(match.group(1))))
+    return int(match.group(1))
 
-    for topic, msgtype in WANTED.items():
+
+def check_served(channels: dict[str, Any], received: dict[str, list]) -> None:
+    """The channels are advertised with their full ros2msg schemas and CDR, and what came
+    decodes to the graph's IMU, car frames and bridge markers."""
+    for topic in received:
         channel = channels[topic]
         assert (channel["encoding"], channel["schemaEncoding"]) == ("cdr", "ros2msg"), channel
-        assert channel["schemaName"] == msgtype
+        assert channel["schemaName"] == WANTED.get(topic, STATIC_TYPE)
         # The full definition: the type's own text, then each dependency after a separator.
         assert "\nMSG: std_msgs/Header\n" in channel["schema"]
     imu = received[names.IMU]
     assert len(imu) >= IMU_MESSAGES
     assert {m.header.frame_id for m in imu} == {names.IMU_FRAME}
-    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in imu]
+    stamps = [stamp_ns(m.header) for m in imu]
     assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)
     # At rest or rolling on the deck: the vertical specific force is about g.
     assert all(abs(m.linear_acceleration.z - 9.81) < 2.0 for m in imu)
@@ -139,6 +137,218 @@ def test_the_live_graph_is_served_to_foxglove(spawn: Callable[[list[str]], Watch
     namespaces = {m.ns for m in received[names.BRIDGE_MARKERS][0].markers}
     assert {"deck", "pylon", "stays", "deck_deflected", "traffic"} <= namespaces
 
+
+def stamp_ns(header: Any) -> int:
+    return int(header.stamp.sec) * 10**9 + int(header.stamp.nanosec)
+
+
+def frames(msg: Any) -> list[tuple[int, str, str, float, float, float, float]]:
+    """A TFMessage's transforms: stamp, parent, child, translation and the rotation's w."""
+    return [
+        (
+            stamp_ns(t.header),
+            t.header.frame_id,
+            t.child_frame_id,
+            t.transform.translation.x,
+            t.transform.translation.y,
+            t.transform.translation.z,
+            t.transform.rotation.w,
+        )
+        for t in msg.transforms
+    ]
+
+
+#: A launch file of the graph with a ``foxglove`` node (port 0: a free one, logged).
+LAUNCH_FILE = """\
+launch:
+  - node: {pkg: vbi_ros, exec: wind_node, name: wind, output: screen}
+  - node: {pkg: vbi_ros, exec: simulator_node, name: simulator, output: screen, on_exit: shutdown}
+  - node:
+      pkg: vbi_ros
+      exec: foxglove_node
+      name: foxglove
+      output: screen
+      param:
+        - {name: port, value: 0}
+"""
+
+
+@pytest.mark.parametrize("how", ["--foxglove-port", "launch file"])
+def test_the_live_graph_is_served_to_foxglove(
+    spawn: Callable[[list[str]], Watched], tmp_path: Path, how: str
+) -> None:
+    """``vbi launch --foxglove-port 0`` (which implies ``--foxglove``), and a launch file with
+    a ``foxglove`` node."""
+    if how == "launch file":
+        launch_file = tmp_path / "foxglove.launch.yaml"
+        launch_file.write_text(LAUNCH_FILE, encoding="utf-8")
+        graph = [str(launch_file)]
+    else:
+        graph = ["--nodes", "wind,simulator,foxglove", "--foxglove-port", "0"]
+    launch = spawn(
+        [
+            "-m",
+            "vbi_ros.cli.main",
+            "launch",
+            *graph,
+            "--preset",
+            "kph",
+            "--real-time-factor",
+            "1",
+            "--duration",
+            "60",
+        ]
+    )
+    channels, received = asyncio.run(watch(served_port(launch)))
+    check_served(channels, received)
+
     assert launch.stop() == 130  # the launcher's status when stopped by SIGINT
     assert "Traceback" not in "\n".join(launch.lines)
     assert re.search(r"\[foxglove\].*(Error|error)", "\n".join(launch.lines)) is None
+
+
+def test_a_replay_is_served_to_foxglove(spawn: Callable[[list[str]], Watched]) -> None:
+    """``vbi play BAG --foxglove-port 0`` on the sample bag: the client, which connects after
+    the player has published the latched /tf_static, still gets it (the node subscribes to a
+    latched topic transient local), and what it decodes is the bag's, message for message."""
+    player = spawn(
+        ["-m", "vbi_ros.cli.main", "play", str(SAMPLE), "--foxglove-port", "0", "--rate", "2"]
+    )
+    wanted = {**WANTED, names.TF_STATIC: STATIC_TYPE}
+    channels, received = asyncio.run(watch(served_port(player), wanted))
+    assert player.stop() == 0
+    assert "Traceback" not in "\n".join(player.lines)
+    check_served(channels, received)
+
+    reader = BagReader(SAMPLE)
+    decode = reader.decoder()
+    recorded = {
+        topic: [decode(m) for m in reader.messages(topics=[topic])]
+        for topic in (names.IMU, names.TF_STATIC)
+    }
+    (static,) = recorded[names.TF_STATIC]
+    assert [frames(m) for m in received[names.TF_STATIC]] == [frames(static)]
+    by_stamp = {stamp_ns(m.header): m for m in recorded[names.IMU]}
+    for got in received[names.IMU]:
+        bag = by_stamp[stamp_ns(got.header)]
+        assert (got.linear_acceleration.x, got.linear_acceleration.y) == (
+            bag.linear_acceleration.x,
+            bag.linear_acceleration.y,
+        )
+        assert got.angular_velocity.z == bag.angular_velocity.z
+
+
+# -- the layout (docs/foxglove/vbi_layout.json) -------------------------------------------------
+
+LAYOUT = REPO / "docs" / "foxglove" / "vbi_layout.json"
+#: A message path's field: a name, then slices or indices ``[...]`` and filters ``{...}``.
+_FIELD = re.compile(r"^(\w+)((?:\[[^\]]*\]|\{[^}]*\})*)$")
+
+
+def _layout_strings(node: Any) -> list[str]:
+    """Every string in the layout, keys and values, at any depth."""
+    if isinstance(node, dict):
+        return [text for key, value in node.items() for text in [key, *_layout_strings(value)]]
+    if isinstance(node, list):
+        return [text for value in node for text in _layout_strings(value)]
+    return [node] if isinstance(node, str) else []
+
+
+def _field_type(msgtype: str, path: str) -> str:
+    """The ROS type that ``path`` (``a.b[:]{c==2}.d``) reaches in ``msgtype``; fails naming
+    the first field that the type does not have."""
+    from vbi_ros.nodes.recorder_node import message_class
+
+    current = msgtype
+    for part in path.split("."):
+        match = _FIELD.match(part)
+        assert match is not None, f"{msgtype}: cannot read {part!r} of {path!r}"
+        name, suffix = match.groups()
+        cls = message_class(current if "/msg/" in current else current.replace("/", "/msg/"))
+        assert cls is not None, current
+        fields = cls.get_fields_and_field_types()
+        assert name in fields, f"{current} has no field {name!r} (path {path!r})"
+        kind = fields[name]
+        sequence = re.match(r"^sequence<(.+)>$|^(.+)\[\d*\]$", kind)
+        if suffix:
+            assert sequence is not None, f"{current}.{name} is not an array (path {path!r})"
+            kind = sequence.group(1) or sequence.group(2)
+            for condition in re.findall(r"\{(\w+)==[^}]+\}", suffix):
+                element = message_class(kind.replace("/", "/msg/"))
+                assert element is not None and condition in element.get_fields_and_field_types()
+        current = kind
+    return current
+
+
+def test_the_layout_is_make_layout_s_and_names_the_graph_s_topics() -> None:
+    """The committed layout is what ``make_layout.py`` writes, and every topic it names is a
+    topic of the recorded graph (the sample bag), with every message path's fields in the
+    topic's type, the wind cloud's colour field among its point fields, and the followed
+    frame on /tf."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_layout", LAYOUT.parent / "make_layout.py")
+    assert spec is not None and spec.loader is not None
+    make_layout = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make_layout)
+    layout = json.loads(LAYOUT.read_text(encoding="utf-8"))
+    assert layout == json.loads(make_layout.layout().to_json())
+
+    reader = BagReader(SAMPLE)
+    types = {name: topic.msgtype for name, topic in reader.topics.items()}
+    named: dict[str, str] = {}
+    for value in _layout_strings(layout):
+        if not value.startswith("/"):
+            continue
+        matching = [t for t in types if value == t or value.startswith(t + ".")]
+        assert matching, f"the layout names {value!r}, which is no topic of the graph"
+        topic = max(matching, key=len)
+        named[value] = topic
+        if value != topic:
+            _field_type(types[topic], value[len(topic) + 1 :])
+    assert set(named.values()) == {
+        names.BRIDGE_MARKERS,
+        names.WIND_FIELD_CLOUD,
+        names.ODOMETRY,
+        names.GNSS_FIX,
+        names.IMU,
+        names.SPECTRUM,
+        names.LATERAL_FREQUENCIES,
+        names.BRIDGE_MODES,
+    }
+    decode = reader.decoder()
+    scene = layout["content"]["items"][0]["content"]["config"]
+    cloud = decode(next(reader.messages(topics=[names.WIND_FIELD_CLOUD])))
+    assert scene["topics"][names.WIND_FIELD_CLOUD]["colorField"] in {f.name for f in cloud.fields}
+    tf = decode(next(reader.messages(topics=[names.TF])))
+    assert scene["followTf"] in {t.child_frame_id for t in tf.transforms}
+
+
+def test_a_replay_whose_foxglove_port_is_taken_ends_with_one_line(
+    ros_env: dict[str, str],
+) -> None:
+    """``vbi play --foxglove-port`` on a port in use: status 2 and one line naming it, before
+    anything is played (not a replay without the server that was asked for)."""
+    import socket
+    import subprocess
+
+    from tests.test_cli import VBI
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        done = subprocess.run(
+            [VBI, "play", str(SAMPLE), "--duration", "1", "--foxglove-port", str(port)],
+            env=ros_env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=False,
+            cwd=REPO,
+        )
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr
+    (line,) = [text for text in done.stderr.splitlines() if text.startswith("vbi play:")]
+    assert f"127.0.0.1:{port}" in line and "in use" in line, line
+    assert "published" not in done.stdout

@@ -21,6 +21,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from typing import TYPE_CHECKING, Any
 
 from vbi_ros import names
@@ -93,11 +94,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: The foxglove node's line once its server listens (:class:`vbi_ros.nodes.foxglove_node`).
+_SERVING = "Foxglove WebSocket server on ws://"
+#: Longest wait for the foxglove node's server to listen, s (its start-up imports take ~2 s).
+_SERVE_TIMEOUT_S = 60.0
+
+
 @contextlib.contextmanager
 def _foxglove_node(args: argparse.Namespace) -> Iterator[None]:
     """With ``--foxglove``: the foxglove node (:mod:`vbi_ros.nodes.foxglove_node`) as a process
-    beside the player, its output on stderr, ended by its pid (SIGINT first) after the player;
-    it also ends if this process dies (it watches its parent's pid, as under ``vbi launch``)."""
+    beside the player, its output forwarded to stderr, ended by its pid (SIGINT first) after the
+    player; it also ends if this process dies (it watches its parent's pid, as under ``vbi
+    launch``). The playback starts once the server listens, so that a viewer can see it from
+    the start.
+
+    Raises:
+        CliError: the node ended before it served (e.g. ``--foxglove-port`` in use; its own
+            line says why) or did not serve within ``_SERVE_TIMEOUT_S``.
+    """
     port = getattr(args, "foxglove_port", None)
     if not getattr(args, "foxglove", False) and port is None:
         yield
@@ -111,8 +125,35 @@ def _foxglove_node(args: argparse.Namespace) -> Iterator[None]:
         command += ["-p", f"port:={port}"]
     env = node_environment(os.environ)
     env[LAUNCHER_PID_VARIABLE] = str(os.getpid())
-    process = subprocess.Popen(command, env=env, stdout=sys.stderr)
+    process = subprocess.Popen(
+        command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    serving = threading.Event()
+    last: list[str] = []
+
+    def forward() -> None:
+        assert process.stdout is not None
+        for line in process.stdout:
+            sys.stderr.write(line)
+            sys.stderr.flush()
+            if line.strip():
+                last[:] = [line.strip()]
+            if _SERVING in line:
+                serving.set()
+
+    forwarding = threading.Thread(target=forward, name="foxglove-output", daemon=True)
+    forwarding.start()
     try:
+        deadline = time.monotonic() + _SERVE_TIMEOUT_S
+        while not serving.wait(0.05):
+            if process.poll() is not None:
+                forwarding.join(timeout=1.0)
+                why = last[0] if last else f"exit status {process.returncode}"
+                raise CliError(f"--foxglove: the foxglove node ended before it served ({why})")
+            if time.monotonic() > deadline:
+                raise CliError(
+                    f"--foxglove: the foxglove node did not serve within {_SERVE_TIMEOUT_S:g} s"
+                )
         yield
     finally:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
@@ -121,6 +162,7 @@ def _foxglove_node(args: argparse.Namespace) -> Iterator[None]:
             process.send_signal(sig)
             with contextlib.suppress(subprocess.TimeoutExpired):
                 process.wait(timeout=5.0)
+        forwarding.join(timeout=1.0)
 
 
 def _keys(stream: TextIO) -> Iterator[str]:
