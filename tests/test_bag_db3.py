@@ -1,22 +1,31 @@
 """sqlite3 (``.db3``) rosbag2 bags, as ``rosbags-convert`` writes them from the sample bag:
 ``vbi info`` counts what it counts on the MCAP original, ``vbi identify`` finds the same
-frequencies, and the reader gives the same messages; rosbag2's message compression too."""
+frequencies, and the reader gives the same messages; rosbag2's message compression too;
+``vbi compare`` gives the same verdict on db3 copies of two campaigns, and ``vbi play``
+republishes a db3 bag's messages byte for byte."""
 
 from __future__ import annotations
 
 import json
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from vbi_ros import names
 from vbi_ros.bag import BagReader
 from vbi_ros.cli.main import main
 
 from tests.conftest import REPO
+from tests.ros.conftest import Watched
+from tests.ros.test_player import recorder
+from tests.ros.test_recorder import counts_in
 from tests.test_bag_cli import SETTINGS
 from tests.test_bag_roundtrip import write_drive_bag
 from tests.test_cli import assert_one_line_error, vbi
+from tests.test_compare_cli import ARGS as COMPARE_ARGS
+from tests.test_compare_cli import write_campaign_bag
 
 SAMPLE = REPO / "bags" / "kph_72kmh_crosswind"
 CONVERT = Path(sys.executable).with_name("rosbags-convert")
@@ -112,3 +121,62 @@ def test_a_file_that_is_not_an_sqlite3_bag_is_one_line(tmp_path: Path) -> None:
     bad = tmp_path / "notes.db3"
     bad.write_text("hello\n" * 100)
     assert_one_line_error(vbi("info", str(bad)), str(bad), "sqlite3 bag")
+
+
+def test_compare_gives_the_same_verdict_on_db3_copies(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    mcap = {}
+    for name, tone, seed in (("before", 0.8, 1), ("lower", 0.76, 3)):
+        write_campaign_bag(tmp_path / name, tone, seed)
+        mcap[name] = tmp_path / name
+    db3 = {name: convert(path, tmp_path / f"{name}_db3") for name, path in mcap.items()}
+    assert all(next(path.glob("*.db3")) for path in db3.values())
+    want = run_json(capsys, "compare", str(mcap["before"]), str(mcap["lower"]), *COMPARE_ARGS)
+    got = run_json(capsys, "compare", str(db3["before"]), str(db3["lower"]), *COMPARE_ARGS)
+    assert got["passes"] == want["passes"] == [6, 6]
+    assert got["changes"] == want["changes"]
+    assert any(row["significant"] for row in got["changes"])  # 0.8 -> 0.76 Hz is found
+
+
+@pytest.mark.ros
+def test_play_republishes_a_db3_bag_byte_for_byte(ros_env: dict[str, str], tmp_path: Path) -> None:
+    started: list[Watched] = []
+
+    def spawn(args: list[str]) -> Watched:
+        started.append(Watched(args, ros_env))
+        return started[-1]
+
+    try:
+        _play_and_compare(spawn, tmp_path)
+    finally:
+        for proc in reversed(started):
+            proc.stop()
+
+
+def _play_and_compare(spawn: Callable[[list[str]], Watched], tmp_path: Path) -> None:
+    source = tmp_path / "drive"
+    counts = write_drive_bag(source)
+    db3 = convert(source, tmp_path / "drive_db3")
+    topics = [names.IMU, names.ODOMETRY, names.BRIDGE_MODES]
+    # The player waits for a subscriber of each topic; the recorder subscribes once it sees
+    # the player's publishers.
+    player = spawn(
+        [
+            *("-m", "vbi_ros.cli.main", "play", str(db3), "--rate", "20"),
+            *("--topics", *topics, "--wait-for", *topics, "--json", "--quiet"),
+        ]
+    )
+    listener = recorder(spawn, tmp_path / "replayed", topics)
+    assert player.exit_code("vbi play") == 0, "\n".join(player.lines[-20:])
+    result = json.loads(next(line for line in player.lines if line.startswith("{")))
+    assert result["published"] == {t: counts[t] for t in topics}
+    listener.wait_for(
+        lambda line: all(counts_in(line).get(t) == counts[t] for t in topics),
+        "every replayed message recorded",
+    )
+    assert listener.stop() == 0
+    original, replayed = BagReader(source), BagReader(tmp_path / "replayed")
+    for topic in topics:
+        sent = [m.data for m in original.messages(topics=[topic])]
+        assert [m.data for m in replayed.messages(topics=[topic])] == sent, topic
