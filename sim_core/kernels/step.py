@@ -172,6 +172,38 @@ def gather(is_dense: bool, index: Any, value: Any, on: Any, u: Any, out: Any) ->
 
 
 @helper
+def gather_some(
+    is_dense: bool, index: Any, value: Any, on: Any, u: Any, which: Any, out: Any
+) -> None:
+    """``out[i] = (G u)[which[i]]`` (C,): :func:`gather`'s rows ``which`` only."""
+    for i in range(which.size):
+        p = which[i]
+        if not on[p]:
+            out[i] = 0.0
+        elif is_dense:
+            out[i] = dot(value[p], u)
+        else:
+            acc = 0.0
+            for k in range(value.shape[1]):
+                acc += value[p, k] * u[index[p, k]]
+            out[i] = acc
+
+
+@kernel
+def probe_displacements(
+    table: Any, row: Any, weight: Any, on: Any, sign: Any, u: Any, value: Any
+) -> Any:
+    """Dense rows of points (K, P) formed by :func:`interpolate` and gathered with the
+    states u (K, n), one state per row: (K, P) displacements (``value`` (P, n) is scratch)."""
+    out = np.empty(row.shape)
+    no_index = np.zeros((1, 1), dtype=np.intp)
+    for b in range(row.shape[0]):
+        interpolate(table, row[b], weight[b], on[b], sign, value)
+        gather(True, no_index, value, on[b], u[b], out[b])
+    return out
+
+
+@helper
 def scatter(is_dense: bool, index: Any, value: Any, on: Any, force: Any, out: Any) -> None:
     """``out = G^T f`` (n,) for point forces (P,) (rows off the deck are zero)."""
     n = out.size
@@ -353,7 +385,7 @@ def deck_wind_load(wind: Any, wops: Any, u: Any, v: Any) -> Any:
     return out
 
 
-@kernel
+@helper
 def coupled_step(
     dt: float,
     tolerance: float,
@@ -479,3 +511,132 @@ def coupled_step(
         vehicle_commit(dt, lanes[lane], mats, q0, z, vq, vv, va)
     bridge_commit(dt, ops, state, u)
     return iterations, residual, True
+
+
+@kernel
+def coupled_steps(
+    count: int,
+    first_row: int,
+    parity: int,
+    dt: float,
+    tolerance: float,
+    max_iterations: int,
+    ops: Any,
+    fac: Any,
+    state: Any,
+    use_wind: bool,
+    wind: Any,
+    wops: Any,
+    first_gusts: Any,
+    gusts: Any,
+    load: Any,
+    sparse_rows: Any,
+    previous: Any,
+    row_buffers: Any,
+    dense_rows: Any,
+    on_deck: Any,
+    previous_on: Any,
+    road_z: Any,
+    kc: Any,
+    lanes: Any,
+    mats: Any,
+    loads: Any,
+    vehicles: Any,
+    forces: Any,
+    z: Any,
+    iterations: Any,
+    record_u: Any,
+    record_vehicles: Any,
+    record_which: Any,
+    record_contacts: Any,
+) -> tuple[int, float, bool]:
+    """Up to ``count`` consecutive :func:`coupled_step` calls on a block of tabulated
+    inputs, the first at the block's row ``first_row`` (the rows of the steps' ends); the
+    same arithmetic as one call per step.
+
+    Per step j (row ``r = first_row + j``):
+
+    * the deck gusts of the step's start: ``first_gusts`` = (u, w) (n_nodes,) for j = 0,
+      else ``gusts`` = (u, w) (B, n_nodes) at row r - 1 (``wind`` = the buffeting
+      kernel's params, tables and tributary lengths, ``wops`` the deck rows, as
+      :func:`coupled_step` takes them);
+    * the contact rows of the step's end: ``sparse_rows`` = (index, value) (B, P, k) at
+      row r (full model), or formed by the kernel in ``row_buffers[(parity + j) % 2]``
+      (P, n) from ``dense_rows`` = (table, left rows (B, P), weights (B, P), sign)
+      (modal basis); those of its start: ``previous`` = (index, value) for j = 0, else
+      the step j - 1's;
+    * ``on_deck``, ``road_z`` (B, P) and ``loads`` (B, sum n_veh, 6) at row r;
+      ``previous_on`` (P,) for j = 0;
+    * ``iterations[j]`` gets the step's vehicle solves; with ``record_u`` (count, n) and
+      ``record_vehicles`` (count, 3, sum n_veh n_dof) not empty, the bridge's u and the
+      vehicles' q, q', q'' at the step's end, and in ``record_contacts`` (count, C) the
+      deck displacements ``G u`` at the contacts ``record_which`` (C,) (as
+      :func:`gather` gives them).
+
+    Returns (steps taken, the last step's relative force change, converged): it stops at
+    the first step whose iteration does not converge, which commits nothing.
+    """
+    is_dense = ops[0]
+    params, tables, length = wind
+    table, table_row, weight, sign = dense_rows
+    index, value = sparse_rows
+    p_index, p_value = previous
+    recording = record_u.shape[0] > 0
+    residual = 0.0
+    for j in range(count):
+        r = first_row + j
+        if j == 0:
+            gust_u, gust_w = first_gusts
+            prev_on = previous_on
+        else:
+            gust_u, gust_w = gusts[0][r - 1], gusts[1][r - 1]
+            prev_on = on_deck[r - 1]
+        if is_dense:
+            current = (p_index, row_buffers[(parity + j) % 2])
+            before = (p_index, p_value) if j == 0 else (p_index, row_buffers[(parity + j - 1) % 2])
+            rows_dense = (table, table_row[r], weight[r], sign)
+        else:
+            current = (index[r], value[r])
+            before = (p_index, p_value) if j == 0 else (index[r - 1], value[r - 1])
+            rows_dense = (table, table_row[0], weight[0], sign)
+        solves, residual, converged = coupled_step(
+            dt,
+            tolerance,
+            max_iterations,
+            ops,
+            fac,
+            state,
+            use_wind,
+            (params, tables, length, gust_u, gust_w),
+            wops,
+            load,
+            current,
+            before,
+            rows_dense,
+            on_deck[r],
+            prev_on,
+            road_z[r],
+            kc,
+            lanes,
+            mats,
+            loads[r],
+            vehicles,
+            forces,
+            z,
+        )
+        iterations[j] = solves
+        if not converged:
+            return j, residual, False
+        if recording:
+            record_u[j, :] = state[0]
+            record_vehicles[j, :, :] = vehicles
+            gather_some(
+                is_dense,
+                current[0],
+                current[1],
+                on_deck[r],
+                state[0],
+                record_which,
+                record_contacts[j],
+            )
+    return count, residual, True

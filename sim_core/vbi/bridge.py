@@ -261,9 +261,6 @@ class ContactProbe:
         count = self._y.size
         if table.dense:
             self._offsets, self._which = table.offset_rows((count,), self._y, self._component)
-            self._on = np.empty(count, dtype=np.bool_)
-            self._row = np.empty(count, dtype=np.intp)
-            self._weight = np.empty(count)
             self._value = np.empty((count, table.n))
             self._sign = np.ones(count)
 
@@ -271,25 +268,45 @@ class ContactProbe:
         self, x_m: NDArray[np.float64], u: NDArray[np.float64]
     ) -> NDArray[np.float64]:
         """Displacements (P,) of the points at stations ``x_m`` (P,) for the state u."""
+        return self.displacements_many(np.reshape(x_m, (1, -1)), np.reshape(u, (1, -1)))[0]
+
+    def displacements_many(
+        self, x_m: NDArray[np.float64], u: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Displacements (K, P) of the points at stations ``x_m`` (K, P), row k for the
+        state ``u[k]`` (K, n): row by row the numbers of :meth:`displacements`."""
         table = self._table
-        x = np.ascontiguousarray(x_m, dtype=np.float64).ravel()
+        x = np.ascontiguousarray(x_m, dtype=np.float64)
+        states = np.ascontiguousarray(u, dtype=np.float64)
         if not table.dense:
-            return table.rows(x, self._y, self._component).gather(u)
+            return np.array(
+                [
+                    table.rows(xk, self._y, self._component).gather(uk)
+                    for xk, uk in zip(x, states, strict=True)
+                ]
+            ).reshape(x.shape)
+        count = x.size
+        on = np.empty(count, dtype=np.bool_)
+        row = np.empty(count, dtype=np.intp)
+        weight = np.empty(count)
         step_kernels.row_weights(
-            x,
+            x.ravel(),
             table.length_m,
             table.step_m,
             table.stations_m.size,
-            self._which,
-            self._on,
-            self._row,
-            self._weight,
+            np.tile(self._which, x.shape[0]),
+            on,
+            row,
+            weight,
         )
-        step_kernels.interpolate_rows(
-            self._offsets, self._row, self._weight, self._on, self._sign, self._value
-        )
-        return step_kernels.gather_rows(  # type: ignore[no-any-return]
-            True, _NO_INDEX, self._value, self._on, np.ascontiguousarray(u, dtype=np.float64)
+        return step_kernels.probe_displacements(  # type: ignore[no-any-return]
+            self._offsets,
+            row.reshape(x.shape),
+            weight.reshape(x.shape),
+            on.reshape(x.shape),
+            self._sign,
+            states,
+            self._value,
         )
 
 

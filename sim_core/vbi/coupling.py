@@ -54,10 +54,23 @@ from sim_core.vbi.errors import CouplingError, VbiError
 from sim_core.vbi.loads import DeckLoad, NoDeckLoad, VehicleLoad
 from sim_core.vehicle.model import DIRECTION_Z, GroupState, VehicleGroup
 
-#: The wind arguments of a step without buffeting loads, and the dense-row arguments of a
-#: full model's step.
-_NO_WIND = (np.zeros(7), np.zeros((4, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
-_NO_DENSE_ROWS = (np.zeros((2, 1)), np.zeros(1, dtype=np.intp), np.zeros(1), np.ones(1))
+#: The buffeting kernel's parameters (params, tables, tributary lengths) in calm air, and
+#: the deck gusts of a step without buffeting loads.
+_NO_WIND = (np.zeros(7), np.zeros((4, 2)), np.zeros(0))
+_NO_GUSTS = (np.zeros(0), np.zeros(0))
+_NO_GUST_ROWS = (np.zeros((1, 0)), np.zeros((1, 0)))
+#: The block arguments of :func:`~sim_core.kernels.step.coupled_steps` a run does not use:
+#: a modal basis's sparse rows, a full model's dense rows, no state record.
+_NO_SPARSE_ROWS = (np.zeros((1, 1, 1), dtype=np.intp), np.zeros((1, 1, 1)))
+_NO_DENSE_BLOCK = (
+    np.zeros((2, 1)),
+    np.zeros((1, 1), dtype=np.intp),
+    np.zeros((1, 1)),
+    np.ones(1),
+)
+_NO_RECORD_U = np.zeros((0, 0))
+_NO_RECORD_VEHICLES = np.zeros((0, 0, 0))
+_NO_RECORD_WHICH = np.zeros(0, dtype=np.intp)
 
 
 @dataclass(frozen=True)
@@ -76,6 +89,31 @@ class StepReport:
     t_s: float
     iterations: int
     residual: float
+
+
+@dataclass(frozen=True)
+class AdvanceReport:
+    """What one :meth:`CoupledSolver.advance` call did: the steps taken, the last one's end
+    time, each step's vehicle solves (steps,) and the last relative force change."""
+
+    steps: int
+    t_s: float
+    iterations: NDArray[np.int64]
+    residual: float
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """Buffers for the state at each step's end in :meth:`CoupledSolver.advance`: the
+    bridge's unknowns u (S, n), the vehicles' q, q', q'' (S, 3, sum n_veh n_dof) in the
+    solver's flat order, and the deck's displacements (S, C) at the contacts ``which``
+    (C,) (:meth:`CoupledSolver.contact_displacement`'s entries); S rows, at least the
+    steps asked for."""
+
+    u: NDArray[np.float64]
+    vehicles: NDArray[np.float64]
+    which: NDArray[np.intp]
+    contacts: NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -199,7 +237,7 @@ class CoupledSolver:
         self._wind = getattr(self.deck_load, "kernel_parameters", lambda: None)()
         self._zero_load = np.zeros(bridge.n)
         # Two buffers of dense rows: the step's end and its start, alternating.
-        self._row_buffers = [np.zeros((self._components.size, self.table.n)) for _ in range(2)]
+        self._row_buffers = np.zeros((2, self._components.size, self.table.n))
         self._dense_index = (
             np.broadcast_to(self.table.index[0], (self._components.size, self.table.n))
             if self.table.dense
@@ -426,56 +464,81 @@ class CoupledSolver:
             at += size
 
     def step(self) -> StepReport:
-        """Advance one time step; returns the number of vehicle solves and the residual.
+        """Advance one time step; returns the number of vehicle solves and the residual
+        (:meth:`advance` of one step)."""
+        report = self.advance(1)
+        return StepReport(report.t_s, int(report.iterations[0]), report.residual)
 
-        The step is one call of :func:`sim_core.kernels.step.coupled_step` (the deck's
-        buffeting loads of the step's start, the vehicles' closed-form terms, the
-        iteration, the commits); only a deck load without the kernel's parameters is
-        evaluated here.
+    def advance(self, max_steps: int, record: StepRecord | None = None) -> AdvanceReport:
+        """Advance up to ``max_steps`` time steps (at least one) in one call of
+        :func:`sim_core.kernels.step.coupled_steps`: each step the deck's buffeting loads
+        of the step's start, the vehicles' closed-form terms, the iteration, the commits,
+        as one step at a time would do them (the same numbers bit for bit).
+
+        It stops early at the end of the tabulated block of inputs, at a step that gives a
+        ring slot to a new vehicle (set in place before its step), at a cable update (done
+        after its step), and before a step that does not converge (the next call raises
+        for it); a deck load without the kernel's parameters is evaluated here, one step
+        per call. With ``record``, its rows 0 .. steps - 1 get the state at each step's
+        end.
+
+        Raises:
+            CouplingError: if the first step does not converge (nothing is committed).
         """
         cfg = self.config
         dt = self.bridge.dt_s
-        k1 = self.step_index + 1
-        t1 = k1 * dt
         previous_rows = self._rows
         if previous_rows is None:
             raise VbiError("CoupledSolver.step() before initialise()")
+        if max_steps < 1:
+            raise VbiError(f"max_steps = {max_steps!r} must be >= 1")
         self._bind_states()
         bridge = self.bridge
-        block, r = self._inputs_at(self.step_index)
-        use_wind = self._wind is not None and block.deck_u is not None
+        k = self.step_index
+        start_block, r0 = self._inputs_at(k)
+        load = self._zero_load
+        use_wind = self._wind is not None and start_block.deck_u is not None
         if use_wind:
-            assert self._wind is not None and block.deck_u is not None
-            assert block.deck_w is not None
-            wind = (*self._wind, block.deck_u[r], block.deck_w[r])
-            load = self._zero_load
-        elif isinstance(self.deck_load, NoDeckLoad):
-            wind, load = _NO_WIND, self._zero_load
+            assert start_block.deck_u is not None and start_block.deck_w is not None
+            first_gusts = (start_block.deck_u[r0], start_block.deck_w[r0])
         else:
-            wind = _NO_WIND
-            load = np.ascontiguousarray(
-                self._deck_wind_at(self.step_index, bridge.state.u, bridge.state.v),
-                dtype=np.float64,
-            )
-        block, r = self._inputs_at(k1)
+            first_gusts = _NO_GUSTS
+            if not isinstance(self.deck_load, NoDeckLoad):
+                load = np.ascontiguousarray(
+                    self._deck_wind_at(k, bridge.state.u, bridge.state.v), dtype=np.float64
+                )
+                max_steps = 1
+        block, r = self._inputs_at(k + 1)
         if block.any_recycled[r]:
             self._recycle(block, r)
-        on_deck = block.on_deck[r]
+        count = self._steps_in_call(block, r, max_steps)
+        if block.deck_u is not None and block.deck_w is not None and use_wind:
+            gusts = (block.deck_u, block.deck_w)
+        else:
+            gusts = _NO_GUST_ROWS
         if self.table.dense:
             assert block.table is not None and block.table_row is not None
             assert block.weight is not None
-            # The step's rows are formed by the kernel, in the buffer the last step did not use.
-            value = self._row_buffers[k1 % 2]
-            rows = ContactRows(self._dense_index, value, on_deck, self.table.n, dense=True)
-            current = (_NO_INDEX, value)
+            sparse_rows = _NO_SPARSE_ROWS
             previous = (_NO_INDEX, previous_rows.value)
-            dense_rows = (block.table, block.table_row[r], block.weight[r], self._sign)
+            dense_rows = (block.table, block.table_row, block.weight, self._sign)
         else:
-            rows = self.rows_at(k1)
-            current = (rows.index, rows.value)
+            assert block.index is not None and block.value is not None
+            sparse_rows = (block.index, block.value)
             previous = (previous_rows.index, previous_rows.value)
-            dense_rows = _NO_DENSE_ROWS
-        iterations, residual, converged = step_kernels.coupled_step(
+            dense_rows = _NO_DENSE_BLOCK
+        iterations = np.zeros(count, dtype=np.int64)
+        if record is None:
+            record_u, record_vehicles = _NO_RECORD_U, _NO_RECORD_VEHICLES
+            record_which, record_contacts = _NO_RECORD_WHICH, _NO_RECORD_U
+        else:
+            record_u, record_vehicles = record.u[:count], record.vehicles[:count]
+            record_which, record_contacts = record.which, record.contacts[:count]
+        wind = _NO_WIND if self._wind is None else self._wind
+        done, residual, _ = step_kernels.coupled_steps(
+            count,
+            r,
+            (k + 1) % 2,
             dt,
             cfg.coupling_tolerance,
             cfg.max_iterations,
@@ -485,40 +548,84 @@ class CoupledSolver:
             use_wind,
             wind,
             self.deck.wind_operator,
+            first_gusts,
+            gusts,
             load,
-            current,
+            sparse_rows,
             previous,
+            self._row_buffers,
             dense_rows,
-            on_deck,
+            block.on_deck,
             previous_rows.on_deck,
-            block.road_z[r],
+            block.road_z,
             self._kc,
             self._lanes,
             self._mats,
-            block.loads_all[r],
+            block.loads_all,
             self._vehicle_state,
             self._forces,
             self._z,
+            iterations,
+            record_u,
+            record_vehicles,
+            record_which,
+            record_contacts,
         )
-        if not converged:
+        if done == 0:
+            t1 = (k + 1) * dt
             raise CouplingError(
                 f"bridge-vehicle iteration did not converge at t = {t1:.4f} s: relative "
-                f"contact force change {residual:.3e} after {iterations} iterations "
+                f"contact force change {residual:.3e} after {int(iterations[0])} iterations "
                 f"(coupling_tolerance = {cfg.coupling_tolerance:g}, max_iterations = "
                 f"{cfg.max_iterations})"
             )
-        self._rows = rows
+        last = r + done - 1
+        if self.table.dense:
+            value = self._row_buffers[(k + done) % 2]
+            self._rows = ContactRows(
+                self._dense_index, value, block.on_deck[last], self.table.n, dense=True
+            )
+        else:
+            assert block.index is not None and block.value is not None
+            self._rows = ContactRows(
+                block.index[last],
+                block.value[last],
+                block.on_deck[last],
+                self.table.n,
+                dense=False,
+            )
         self.last_forces = self._forces.copy()
-        self.step_index = k1
-        self.t_s = t1
-        if (
-            self._has_cables
-            and cfg.cable_update_interval_s > 0.0
-            and t1 >= self._next_cable_update_s - 1e-12
-        ):
+        self.step_index = k + done
+        self.t_s = self.step_index * dt
+        if self._cable_update_due(self.t_s):
             self._update_cables()
             self._next_cable_update_s += cfg.cable_update_interval_s
-        return StepReport(t1, iterations, residual)
+        return AdvanceReport(done, self.t_s, iterations[:done], residual)
+
+    def _cable_update_due(self, t_s: float) -> bool:
+        """A step ending at t_s is followed by a cable update."""
+        cfg = self.config
+        return (
+            self._has_cables
+            and cfg.cable_update_interval_s > 0.0
+            and t_s >= self._next_cable_update_s - 1e-12
+        )
+
+    def _steps_in_call(self, block: _StepInputs, r: int, max_steps: int) -> int:
+        """Steps of one :meth:`advance` call from the block's row r (the first step's end):
+        at most ``max_steps``, within the block, before the next row that gives a ring slot
+        to a new vehicle, up to the first step that a cable update follows."""
+        count = min(max_steps, block.count - r)
+        if count > 1:
+            later = np.flatnonzero(block.any_recycled[r + 1 : r + count])
+            if later.size:
+                count = int(later[0]) + 1
+        dt = self.bridge.dt_s
+        k = self.step_index
+        for m in range(1, count):
+            if self._cable_update_due((k + m) * dt):
+                return m
+        return count
 
     def _recycle(self, block: _StepInputs, r: int) -> None:
         """Set the vehicles that take a ring slot at the block's row r (the step's end) at
@@ -537,6 +644,12 @@ class CoupledSolver:
         model = self.bridge.model
         tensions = model.cable_tensions_n(self.bridge.full_displacement())
         self.bridge.update_stiffness(model.with_cable_tensions(tensions))
+
+    def vehicle_states(self) -> NDArray[np.float64]:
+        """The vehicles' q, q', q'' (3, sum n_veh n_dof) in the solver's flat order (the
+        groups' states are views of it)."""
+        self._bind_states()
+        return self._vehicle_state
 
     def contact_displacement(self) -> NDArray[np.float64]:
         """Deck displacement (P,) at every contact point along its element's direction in

@@ -33,7 +33,7 @@ from sim_core.identify.spectrum import amplitude_spectrum, find_peaks_in_band
 from sim_core.road.roughness import RoadProfile
 from sim_core.vbi.bridge import BridgeSubsystem, ContactProbe, DeckModel
 from sim_core.vbi.budget import check_crossing_memory
-from sim_core.vbi.coupling import CoupledSolver, VehicleLane
+from sim_core.vbi.coupling import CoupledSolver, StepRecord, VehicleLane
 from sim_core.vbi.errors import VbiError
 from sim_core.vbi.loads import NoVehicleLoad, VehicleLoad
 from sim_core.vehicle.anemometer import AnemometerModel
@@ -275,6 +275,79 @@ class VehicleSample:
         )
 
 
+@dataclass(frozen=True)
+class SampleBlock:
+    """The test car's samples at the IMU instants of one :meth:`CrossingSimulation.advance`
+    call (K samples): :class:`VehicleSample`'s fields as arrays (K,) or (K, 3), with the
+    deck under the car.
+
+    Attributes:
+        steps: solver steps the call took; iterations: their vehicle solves (steps,).
+        sample_iterations: the vehicle solves of each sample's step (0 at t = 0).
+        anemometer_mps: the anemometer's readings (K, 3), NaN between its instants.
+        contact_m: the deck's displacement under the first wheel (K, 2): vertical, and
+            lateral in body y (0 without a lateral contact), m.
+        deck_m: the deck's ground truth at the front axle (K, 2): lateral along map y and
+            vertical, m (:meth:`CrossingSimulation.deck_motion_m`).
+        The rest: as :class:`VehicleSample`.
+    """
+
+    steps: int
+    iterations: NDArray[np.int64]
+    t_s: NDArray[np.float64]
+    x_m: NDArray[np.float64]
+    on_bridge: NDArray[np.bool_]
+    speed_mps: NDArray[np.float64]
+    position_m: NDArray[np.float64]
+    velocity_mps: NDArray[np.float64]
+    roll_rad: NDArray[np.float64]
+    pitch_rad: NDArray[np.float64]
+    roll_rate_rps: NDArray[np.float64]
+    pitch_rate_rps: NDArray[np.float64]
+    acceleration_mps2: NDArray[np.float64]
+    specific_force_mps2: NDArray[np.float64]
+    angular_velocity_rps: NDArray[np.float64]
+    sample_iterations: NDArray[np.int64]
+    heading: NDArray[np.int64]
+    pass_index: NDArray[np.int64]
+    anemometer_mps: NDArray[np.float64]
+    contact_m: NDArray[np.float64]
+    deck_m: NDArray[np.float64]
+
+    def sample(self, i: int) -> VehicleSample:
+        """Sample i as a :class:`VehicleSample`."""
+        wind = self.anemometer_mps[i]
+        return VehicleSample(
+            t_s=float(self.t_s[i]),
+            x_m=float(self.x_m[i]),
+            on_bridge=bool(self.on_bridge[i]),
+            speed_mps=float(self.speed_mps[i]),
+            position_m=self.position_m[i].copy(),
+            velocity_mps=self.velocity_mps[i].copy(),
+            roll_rad=float(self.roll_rad[i]),
+            pitch_rad=float(self.pitch_rad[i]),
+            roll_rate_rps=float(self.roll_rate_rps[i]),
+            pitch_rate_rps=float(self.pitch_rate_rps[i]),
+            acceleration_mps2=self.acceleration_mps2[i].copy(),
+            specific_force_mps2=self.specific_force_mps2[i].copy(),
+            angular_velocity_rps=self.angular_velocity_rps[i].copy(),
+            iterations=int(self.sample_iterations[i]),
+            heading=int(self.heading[i]),
+            pass_index=int(self.pass_index[i]),
+            anemometer_mps=None if np.isnan(wind[0]) else wind.copy(),
+        )
+
+    @staticmethod
+    def join(blocks: list[SampleBlock]) -> SampleBlock:
+        """The blocks one after the other."""
+        fields = {
+            name: np.concatenate([getattr(b, name) for b in blocks])
+            for name in SampleBlock.__dataclass_fields__
+            if name != "steps"
+        }
+        return SampleBlock(steps=sum(b.steps for b in blocks), **fields)
+
+
 class CrossingSimulation:
     """One crossing of the scenario's test car, advanced step by step.
 
@@ -420,6 +493,35 @@ class CrossingSimulation:
         self._deck_probes: dict[int, ContactProbe] = {}  # car group -> its lane's probe
         # car group -> (first step, stations, speeds, accelerations) of a driven group
         self._driven_table: dict[int, tuple[int, Any]] = {}
+        # car group -> its first entry in the solver's flat vehicle state
+        self._car_dof0: dict[int, int] = {}
+        at = 0
+        for lane in self.solver.lanes:
+            for g, car in enumerate(self.car_groups):
+                if lane.group is car:
+                    self._car_dof0[g] = at
+            at += lane.group.n_vehicles * lane.group.model.n_dof
+        # The contacts recorded at every step: each pass's first vertical and first lateral
+        # (its vertical again without one), columns 2 p and 2 p + 1 for pass p.
+        lateral_at = self._first_lateral if self._first_lateral >= 0 else self._first_vertical
+        which = np.array(
+            [
+                [
+                    self._slot[p.index][2] + self._first_vertical,
+                    self._slot[p.index][2] + lateral_at,
+                ]
+                for p in self.passes
+            ],
+            dtype=np.intp,
+        ).ravel()
+        self._pass_column = {p.index: i for i, p in enumerate(self.passes)}
+        rows = max(1, solver_cfg.input_block_steps)
+        self._record = StepRecord(
+            np.empty((rows, self.bridge.n)),
+            np.empty((rows, 3, at)),
+            which,
+            np.empty((rows, which.size)),
+        )
         self.step_index = 0
         self.initialised = False
         self.last_iterations = 0
@@ -443,9 +545,23 @@ class CrossingSimulation:
 
     def initialise(self) -> VehicleSample:
         """Static equilibrium at t = 0 (see ``SolverConfig.initial_state``); first sample."""
+        return self.initialise_samples().sample(0)
+
+    def initialise_samples(self) -> SampleBlock:
+        """:meth:`initialise`, with the first sample as a block of one (with the deck's
+        displacement under the wheel and its ground truth)."""
         self.solver.initialise()
         self.initialised = True
-        return self._sample()
+        contacts = self.solver.contact_displacement()[self._record.which]
+        return self._samples(
+            0,
+            np.zeros(0, dtype=np.int64),
+            np.array([0]),
+            self.bridge.state.u[None, :],
+            self.solver.vehicle_states()[None],
+            contacts[None, :],
+            np.zeros(1, dtype=np.int64),
+        )
 
     def step(self) -> VehicleSample | None:
         """Advance one solver step; the IMU sample when the step ends on an IMU instant.
@@ -454,16 +570,39 @@ class CrossingSimulation:
             CouplingError: if the bridge-vehicle iteration does not converge.
             VbiError: if called after the last step.
         """
+        block = self.advance(1)
+        return block.sample(0) if block.t_s.size else None
+
+    def advance(self, max_steps: int | None = None) -> SampleBlock:
+        """Advance up to ``max_steps`` solver steps (default: as many as one call of
+        :meth:`CoupledSolver.advance` takes, at most ``solver.input_block_steps``); the IMU
+        samples of the instants passed, the same numbers as :meth:`step` would give.
+
+        Raises:
+            CouplingError: if the bridge-vehicle iteration does not converge.
+            VbiError: before :meth:`initialise` or after the last step.
+        """
         if not self.initialised:
             raise VbiError("CrossingSimulation.step() before initialise()")
         if self.done:
             raise VbiError(f"the crossing has ended at t = {self.duration_s:g} s")
-        report = self.solver.step()
-        self.step_index += 1
-        self.last_iterations = report.iterations
-        if self.step_index % self.imu_every == 0:
-            return self._sample()
-        return None
+        record = self._record
+        limit = record.u.shape[0] if max_steps is None else min(max_steps, record.u.shape[0])
+        first = self.step_index
+        report = self.solver.advance(min(limit, self.n_steps - first), record)
+        self.step_index = first + report.steps
+        self.last_iterations = int(report.iterations[-1])
+        steps = np.arange(first + 1, self.step_index + 1)
+        rows = np.flatnonzero(steps % self.imu_every == 0)
+        return self._samples(
+            report.steps,
+            report.iterations,
+            steps[rows],
+            record.u[rows],
+            record.vehicles[rows],
+            record.contacts[rows],
+            report.iterations[rows],
+        )
 
     @property
     def current_pass(self) -> Pass:
@@ -473,10 +612,10 @@ class CrossingSimulation:
     def contact_displacement_m(self) -> tuple[float, float]:
         """Deck displacement under the current pass's first wheel, vertical and lateral
         (body y; 0 if none), m."""
-        contact = self.solver.contact_displacement()
-        offset = self._slot[self.current_pass.index][2]
-        lateral = contact[offset + self._first_lateral] if self._first_lateral >= 0 else 0.0
-        return float(contact[offset + self._first_vertical]), float(lateral)
+        contact = self.solver.contact_displacement()[self._record.which]
+        column = 2 * self._pass_column[self.current_pass.index]
+        lateral = contact[column + 1] if self._first_lateral >= 0 else 0.0
+        return float(contact[column]), float(lateral)
 
     def deck_motion_m(self) -> tuple[float, float]:
         """Deck displacement (lateral along map y, vertical along map z), m, at the current
@@ -489,94 +628,149 @@ class CrossingSimulation:
         noise.
         """
         group, vehicle, _ = self._slot[self.current_pass.index]
+        step = np.array([self.step_index])
+        stations = self._stations(group, step, np.array([vehicle]))
+        truth = self._deck_truth(group, stations, self.bridge.state.u[None, :])
+        return float(truth[0, 0]), float(truth[0, 1])
+
+    def _stations(
+        self, group: int, steps: NDArray[np.int64], vehicles: NDArray[np.intp]
+    ) -> NDArray[np.float64]:
+        """Mass-centre stations (K,) of a car group's vehicles at the steps (K,), m."""
+        car = self.car_groups[group]
+        if car.drives is None:
+            return car.start_x_m[vehicles] + car.velocity_mps * (steps * self.dt_s)
+        stations = self._driven(group, steps)[0]
+        return stations[np.arange(steps.size), vehicles]
+
+    def _deck_truth(
+        self, group: int, stations_m: NDArray[np.float64], u: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The deck's ground truth (K, 2), lateral and vertical, m, at the front axles of a
+        car group's vehicles at mass-centre stations (K,) for the bridge states u (K, n)."""
         car = self.car_groups[group]
         probe = self._deck_probes.get(group)
         if probe is None:
             probe = self._deck_probes[group] = self.solver.table.probe(
                 np.full(2, car.lane_offset_m), np.array([1, 2], dtype=np.intp)
             )
-        if car.drives is None:
-            station = float(car.positions_m(self.t_s)[vehicle])
-        else:
-            station = self._driven(group)[0][vehicle]
-        x = station + car.heading * self._front_m
-        lateral, vertical = probe.displacements(np.full(2, x), self.bridge.state.u)
-        return float(lateral), float(vertical)
+        x = np.asarray(stations_m, dtype=np.float64) + car.heading * self._front_m
+        return probe.displacements_many(np.stack([x, x], axis=1), u)
 
     def _driven(
-        self, group: int
+        self, group: int, steps: NDArray[np.int64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Stations, speeds and forward accelerations (n_veh,) of a driven car group at the
-        current step, from a table of the next ``_DRIVEN_STEPS`` steps (evaluating the
+        """Stations, speeds and forward accelerations (K, n_veh) of a driven car group at
+        the steps (K,), increasing, from a table of ``_DRIVEN_STEPS`` steps (evaluating the
         drives step by step would cost more than the step)."""
         first, table = self._driven_table.get(group, (-1, None))
-        row = self.step_index - first
-        if table is None or not 0 <= row < table[0].shape[0]:
+        if table is None or steps[0] < first or steps[-1] - first >= table[0].shape[0]:
             car = self.car_groups[group]
+            span = max(_DRIVEN_STEPS, int(steps[-1] - steps[0]) + 1)
             times: NDArray[np.float64] = (
-                self.step_index + np.arange(_DRIVEN_STEPS, dtype=np.float64)
+                int(steps[0]) + np.arange(span, dtype=np.float64)
             ) * self.dt_s
             table = (car.positions_m(times), car.speeds_mps(times), car.accelerations_mps2(times))
-            self._driven_table[group] = (self.step_index, table)
-            row = 0
-        return table[0][row], table[1][row], table[2][row]
+            first = int(steps[0])
+            self._driven_table[group] = (first, table)
+        rows = steps - first
+        return table[0][rows], table[1][rows], table[2][rows]
 
-    def _sample(self) -> VehicleSample:
-        current = self.current_pass
-        group, vehicle, _ = self._slot[current.index]
-        car = self.car_groups[group]
-        state = car.state
-        q, v, a = state.q[vehicle], state.v[vehicle], state.a[vehicle]
-        acc = a[None, :] @ self._mount_map
-        roll, pitch = (float(x) for x in self.car_model.tilt(q))
-        roll_rate, pitch_rate = (float(x) for x in self.car_model.tilt(v))
-        t = self.t_s
-        if car.drives is None:
-            x = float(car.start_x_m[vehicle] + car.velocity_mps * t)
-            speed = self.speed_mps
-        else:  # a driver: its speed, and the forward acceleration the IMU feels
-            stations, speeds, accelerations = self._driven(group)
-            x, speed = float(stations[vehicle]), float(speeds[vehicle])
-            acc[0, 0] += accelerations[vehicle]
-        imu = self.imu.measure(acc, roll, pitch, roll_rate, pitch_rate)
-        sway = float(q[self._sway]) if self._sway >= 0 else 0.0
-        sway_rate = float(v[self._sway]) if self._sway >= 0 else 0.0
-        h = car.heading
-        anemometer = None
-        if self.anemometer is not None and self.step_index % self.anemometer_every == 0:
+    def _samples(
+        self,
+        steps_taken: int,
+        iterations: NDArray[np.int64],
+        steps: NDArray[np.int64],
+        u: NDArray[np.float64],
+        vehicles: NDArray[np.float64],
+        contacts: NDArray[np.float64],
+        sample_iterations: NDArray[np.int64],
+    ) -> SampleBlock:
+        """The test car's samples at the IMU instants ``steps`` (K,) from the states at
+        them: the bridge's u (K, n), the solver's flat vehicle states (K, 3, total) and the
+        recorded contacts (K, C); the IMU noise is drawn sample by sample."""
+        count = steps.size
+        t = np.asarray(steps * self.dt_s, dtype=np.float64)
+        current = [pass_at(self.passes, float(tk)) for tk in t]
+        slots = [self._slot[p.index] for p in current]
+        group = np.array([slot[0] for slot in slots], dtype=np.intp)
+        vehicle = np.array([slot[1] for slot in slots], dtype=np.intp)
+        n = self.car_model.n_dof
+        base = np.array([self._car_dof0[g] for g in group], dtype=np.intp) + vehicle * n
+        columns = base[:, None] + np.arange(n)
+        rows = np.arange(count)[:, None]
+        q = vehicles[:, 0][rows, columns]
+        v = vehicles[:, 1][rows, columns]
+        a = vehicles[:, 2][rows, columns]
+        acc = np.ascontiguousarray((a[:, None, :] @ self._mount_map)[:, 0, :])
+        roll, pitch = self.car_model.tilt(q)
+        roll_rate, pitch_rate = self.car_model.tilt(v)
+        x = np.empty(count)
+        speed = np.full(count, self.speed_mps)
+        heading = np.empty(count, dtype=np.int64)
+        truth = np.zeros((count, 2))
+        for g in np.unique(group):
+            mine = np.flatnonzero(group == g)
+            car = self.car_groups[int(g)]
+            heading[mine] = car.heading
+            x[mine] = self._stations(int(g), steps[mine], vehicle[mine])
+            if car.drives is not None:  # a driver: its speed, and the forward acceleration
+                _, speeds, accelerations = self._driven(int(g), steps[mine])
+                speed[mine] = speeds[np.arange(mine.size), vehicle[mine]]
+                acc[mine, 0] += accelerations[np.arange(mine.size), vehicle[mine]]
+            truth[mine] = self._deck_truth(int(g), x[mine], u[mine])
+        imu = self.imu.measure(acc, roll, pitch, roll_rate, pitch_rate, one_by_one=True)
+        zeros = np.zeros(count)
+        sway = q[:, self._sway] if self._sway >= 0 else zeros
+        sway_rate = v[:, self._sway] if self._sway >= 0 else zeros
+        bounce, bounce_rate = q[:, self._bounce], v[:, self._bounce]
+        lane = np.array([p.lane_offset_m for p in current])
+        anemometer = np.full((count, 3), np.nan)
+        if self.anemometer is not None:
+            at = np.flatnonzero(steps % self.anemometer_every == 0)
             wind = (
-                np.zeros(3)
+                np.zeros((at.size, 3))
                 if self._car_field is None
-                else np.asarray(self._car_field.velocity_map(np.array([t]), np.array([x])))[0]
+                else np.asarray(self._car_field.velocity_map(t[at], x[at]))
             )
             relative = self.anemometer.relative_air_velocity(
                 wind,
-                h,
-                np.array([speed, sway_rate, float(v[self._bounce])]),
-                roll,
-                pitch,
-                roll_rate,
-                pitch_rate,
+                heading[at],
+                np.stack([speed[at], sway_rate[at], bounce_rate[at]], axis=1),
+                roll[at],
+                pitch[at],
+                roll_rate[at],
+                pitch_rate[at],
             )
-            anemometer = self.anemometer.measure(relative)
-        return VehicleSample(
+            anemometer[at] = self.anemometer.measure(relative)
+        column = 2 * np.array([self._pass_column[p.index] for p in current], dtype=np.intp)
+        contact = np.zeros((count, 2))
+        if count:
+            contact[:, 0] = contacts[np.arange(count), column]
+            if self._first_lateral >= 0:
+                contact[:, 1] = contacts[np.arange(count), column + 1]
+        return SampleBlock(
+            steps=steps_taken,
+            iterations=iterations,
             t_s=t,
             x_m=x,
-            on_bridge=bool(0.0 <= x <= self.deck_length_m),
+            on_bridge=(x >= 0.0) & (x <= self.deck_length_m),
             speed_mps=speed,
-            position_m=np.array([x, current.lane_offset_m + h * sway, float(q[self._bounce])]),
-            velocity_mps=np.array([h * speed, h * sway_rate, float(v[self._bounce])]),
-            roll_rad=roll,
-            pitch_rad=pitch,
-            roll_rate_rps=roll_rate,
-            pitch_rate_rps=pitch_rate,
-            acceleration_mps2=acc[0],
-            specific_force_mps2=imu.specific_force_mps2[0],
-            angular_velocity_rps=imu.angular_velocity_rps[0],
-            iterations=self.last_iterations,
-            heading=h,
-            pass_index=current.index,
+            position_m=np.stack([x, lane + heading * sway, bounce], axis=1),
+            velocity_mps=np.stack([heading * speed, heading * sway_rate, bounce_rate], axis=1),
+            roll_rad=np.asarray(roll, dtype=np.float64),
+            pitch_rad=np.asarray(pitch, dtype=np.float64),
+            roll_rate_rps=np.asarray(roll_rate, dtype=np.float64),
+            pitch_rate_rps=np.asarray(pitch_rate, dtype=np.float64),
+            acceleration_mps2=acc,
+            specific_force_mps2=imu.specific_force_mps2,
+            angular_velocity_rps=imu.angular_velocity_rps,
+            sample_iterations=sample_iterations,
+            heading=heading,
+            pass_index=np.array([p.index for p in current], dtype=np.int64),
             anemometer_mps=anemometer,
+            contact_m=contact,
+            deck_m=truth,
         )
 
     def modal_truth(self) -> tuple[NDArray[np.float64], tuple[str, ...], NDArray[np.float64]]:
@@ -611,46 +805,32 @@ def run_crossing(
     start_wall = time.perf_counter()
     check_crossing_memory(scenario, duration_s=duration_s, model=model)
     sim = CrossingSimulation(scenario, model=model, duration_s=duration_s)
-    samples = [sim.initialise()]
-    contacts = [sim.contact_displacement_m()]
-    deck = [sim.deck_motion_m()]
-    iterations = np.zeros(sim.n_steps, dtype=np.int64)
-    for n in range(sim.n_steps):
-        sample = sim.step()
-        iterations[n] = sim.last_iterations
-        if sample is not None:
-            samples.append(sample)
-            contacts.append(sim.contact_displacement_m())
-            deck.append(sim.deck_motion_m())
-        if progress is not None and (n % 200 == 0 or n == sim.n_steps - 1):
-            progress((n + 1) * sim.dt_s, sim.n_steps * sim.dt_s, "simulated s")
+    blocks = [sim.initialise_samples()]
+    while not sim.done:
+        blocks.append(sim.advance())
+        if progress is not None:
+            progress(sim.t_s, sim.n_steps * sim.dt_s, "simulated s")
+    record = SampleBlock.join(blocks)
     modes, kinds, _ = sim.modal_truth()
-    t = np.array([s.t_s for s in samples])
-    x = np.array([s.x_m for s in samples])
-    acc = np.array([s.acceleration_mps2 for s in samples])
-    contact = np.array(contacts)
-    truth = np.array(deck)
-    windy = [s for s in samples if s.anemometer_mps is not None]
+    windy = ~np.isnan(record.anemometer_mps[:, 0])
     return CrossingResult(
-        t_s=t,
-        x_m=x,
-        on_bridge=np.array([s.on_bridge for s in samples]),
-        acc_lateral_mps2=acc[:, 1],
-        acc_vertical_mps2=acc[:, 2],
-        imu_specific_force_mps2=np.array([s.specific_force_mps2 for s in samples]),
-        imu_angular_velocity_rps=np.array([s.angular_velocity_rps for s in samples]),
-        u_vehicle_m=np.array([s.position_m[2] for s in samples]),
-        u_contact_m=contact[:, 0],
-        u_contact_lateral_m=contact[:, 1],
-        deck_lateral_m=truth[:, 0],
-        deck_vertical_m=truth[:, 1],
-        anemometer_t_s=np.array([s.t_s for s in windy], dtype=np.float64),
-        anemometer_mps=np.array([s.anemometer_mps for s in windy], dtype=np.float64).reshape(
-            -1, 3
-        ),
-        iterations=iterations,
-        pass_index=np.array([s.pass_index for s in samples], dtype=np.int64),
-        car_speed_mps=np.array([s.speed_mps for s in samples], dtype=np.float64),
+        t_s=record.t_s,
+        x_m=record.x_m,
+        on_bridge=record.on_bridge,
+        acc_lateral_mps2=record.acceleration_mps2[:, 1].copy(),
+        acc_vertical_mps2=record.acceleration_mps2[:, 2].copy(),
+        imu_specific_force_mps2=record.specific_force_mps2,
+        imu_angular_velocity_rps=record.angular_velocity_rps,
+        u_vehicle_m=record.position_m[:, 2].copy(),
+        u_contact_m=record.contact_m[:, 0].copy(),
+        u_contact_lateral_m=record.contact_m[:, 1].copy(),
+        deck_lateral_m=record.deck_m[:, 0].copy(),
+        deck_vertical_m=record.deck_m[:, 1].copy(),
+        anemometer_t_s=record.t_s[windy],
+        anemometer_mps=record.anemometer_mps[windy].reshape(-1, 3),
+        iterations=record.iterations,
+        pass_index=record.pass_index,
+        car_speed_mps=record.speed_mps,
         modal_frequencies_hz=modes,
         modal_kinds=kinds,
         deck_length_m=sim.deck_length_m,

@@ -60,39 +60,53 @@ class AnemometerModel:
     def relative_air_velocity(
         self,
         wind_map_mps: NDArray[np.float64],
-        heading: int,
+        heading: NDArray[np.int64] | int,
         velocity_level_mps: NDArray[np.float64],
-        roll_rad: float,
-        pitch_rad: float,
-        roll_rate_rps: float,
-        pitch_rate_rps: float,
+        roll_rad: NDArray[np.float64] | float,
+        pitch_rad: NDArray[np.float64] | float,
+        roll_rate_rps: NDArray[np.float64] | float,
+        pitch_rate_rps: NDArray[np.float64] | float,
     ) -> NDArray[np.float64]:
-        """Noise-free air velocity relative to the head in body FLU (3,), m/s (module
-        docstring; ``velocity_level_mps``: the mass centre's (forward, sway, bounce) rates)."""
-        h = 1.0 if heading >= 0 else -1.0
+        """Noise-free air velocity relative to the head in body FLU, m/s (module
+        docstring; ``velocity_level_mps``: the mass centre's (forward, sway, bounce) rates):
+        (3,) for one instant, or (K, 3) for winds and rates (K, 3) and the rest (K,)."""
+        h = np.where(np.asarray(heading) >= 0, 1.0, -1.0)
         w = np.asarray(wind_map_mps, dtype=np.float64)
         base = np.asarray(velocity_level_mps, dtype=np.float64)
         rx, ry, rz = self.mount_m
+        roll, pitch = np.asarray(roll_rad), np.asarray(pitch_rad)
+        roll_rate, pitch_rate = np.asarray(roll_rate_rps), np.asarray(pitch_rate_rps)
         # omega x r with omega = (roll rate, pitch rate, 0), then alpha x level with alpha =
-        # (roll, pitch, 0): the cross products written out (a 3-vector np.cross costs ~20 us)
-        head = (
-            float(base[0]) + pitch_rate_rps * rz,
-            float(base[1]) - roll_rate_rps * rz,
-            float(base[2]) + (roll_rate_rps * ry - pitch_rate_rps * rx),
-        )
-        lx = h * float(w[0]) - head[0]
-        ly = h * float(w[1]) - head[1]
-        lz = float(w[2]) - head[2]
-        return np.array(
-            [lx - pitch_rad * lz, ly + roll_rad * lz, lz - (roll_rad * ly - pitch_rad * lx)]
-        )
+        # (roll, pitch, 0): the cross products written out
+        head_x = base[..., 0] + pitch_rate * rz
+        head_y = base[..., 1] - roll_rate * rz
+        head_z = base[..., 2] + (roll_rate * ry - pitch_rate * rx)
+        lx = h * w[..., 0] - head_x
+        ly = h * w[..., 1] - head_y
+        lz = w[..., 2] - head_z
+        return np.stack([lx - pitch * lz, ly + roll * lz, lz - (roll * ly - pitch * lx)], axis=-1)
 
     def measure(self, relative_body_mps: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The reading (3,), m/s, of the true relative air velocity ``relative_body_mps``."""
+        """The reading, m/s, of the true relative air velocity ``relative_body_mps``: (3,)
+        for one instant, or (K, 3) for K instants in order (the noise drawn instant by
+        instant, the numbers of K calls)."""
         r = np.asarray(relative_body_mps, dtype=np.float64)
+        rows = r.reshape(-1, 3)
         cfg = self.config
-        sigma = cfg.accuracy_rms_fraction * float(np.linalg.norm(r)) / math.sqrt(3.0)
-        reading = self._yaw @ r + sigma * self._rng.standard_normal(3)
+        speed = np.sqrt(
+            rows[:, 0] * rows[:, 0] + rows[:, 1] * rows[:, 1] + rows[:, 2] * rows[:, 2]
+        )
+        sigma = cfg.accuracy_rms_fraction * speed / math.sqrt(3.0)
+        yaw = self._yaw
+        turned = np.stack(
+            [
+                yaw[0, 0] * rows[:, 0] + yaw[0, 1] * rows[:, 1],
+                yaw[1, 0] * rows[:, 0] + yaw[1, 1] * rows[:, 1],
+                rows[:, 2],
+            ],
+            axis=1,
+        )
+        reading = turned + sigma[:, None] * self._rng.standard_normal(rows.shape)
         if cfg.resolution_mps > 0.0:
             reading = np.round(reading / cfg.resolution_mps) * cfg.resolution_mps
-        return np.asarray(reading, dtype=np.float64)
+        return np.asarray(reading.reshape(r.shape), dtype=np.float64)

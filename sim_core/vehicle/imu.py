@@ -92,6 +92,8 @@ class ImuModel:
         pitch_rad: NDArray[np.float64] | float,
         roll_rate_rps: NDArray[np.float64] | float,
         pitch_rate_rps: NDArray[np.float64] | float,
+        *,
+        one_by_one: bool = False,
     ) -> ImuSamples:
         """IMU readings from the kinematics of the mount point.
 
@@ -99,6 +101,9 @@ class ImuModel:
             acceleration_mps2: kinematic acceleration of the mount (K, 3), FLU.
             roll_rad, pitch_rad: body attitude (K,) rad (or one value for all K).
             roll_rate_rps, pitch_rate_rps: body rates (K,) rad/s (or one value).
+            one_by_one: the readings of K calls of one sample each (the noise drawn
+                sample by sample), not of ``rng.normal(0, sigma, (K, 3))`` for the
+                force, then for the rate.
         """
         acc = np.ascontiguousarray(acceleration_mps2, dtype=np.float64)
         if acc.ndim != 2 or acc.shape[1] != 3:
@@ -107,7 +112,8 @@ class ImuModel:
         attitude = np.empty((k, 4))
         for column, values in enumerate((roll_rad, pitch_rad, roll_rate_rps, pitch_rate_rps)):
             attitude[:, column] = values
-        # As rng.normal(0, sigma, (k, 3)) for the force, then for the rate: 0 + sigma z.
+        # As rng.normal(0, sigma, (k, 3)) for the force, then for the rate (or, one by one,
+        # (1, 3) and (1, 3) per sample): 0 + sigma z.
         return ImuSamples(
             *imu_kernels.imu_readings(
                 G_MPS2,
@@ -118,5 +124,6 @@ class ImuModel:
                 float(self.accel_sigma_mps2),
                 float(self.gyro_sigma_rps),
                 self._standard_normals(6 * k),
+                one_by_one,
             )
         )
