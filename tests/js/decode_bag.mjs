@@ -3,7 +3,11 @@
 // @foxglove/rosmsg parses each channel's ros2msg schema text and
 // @foxglove/rosmsg2-serialization reads the CDR payloads with it.
 //   node tests/js/decode_bag.mjs BAG/*.mcap
-// prints {"counts": {topic: n}, "failures": n, "frames": [...]} and exits 1 on a failure.
+// prints {"counts": {topic: n}, "failures": n, "frames": [...], "sums": {topic: s},
+// "first": {topic: message}, "last": {topic: message}} and exits 1 on a failure: per topic,
+// the sum of every finite number of every message (booleans left out) and its first and last
+// messages in file order (64-bit integers as numbers, typed arrays as arrays, NaN as null), so
+// that a test can compare what Foxglove's libraries read with what another decoder reads.
 import { readFile } from "node:fs/promises";
 import { McapStreamReader } from "@mcap/core";
 import { loadDecompressHandlers } from "@mcap/support";
@@ -12,7 +16,25 @@ import { MessageReader } from "@foxglove/rosmsg2-serialization";
 
 const decompressHandlers = await loadDecompressHandlers();
 const counts = {};
+const sums = {};
+const first = {};
+const last = {};
 const frames = new Set();
+
+// The sum of every finite number in a decoded value.
+function total(value) {
+  if (typeof value === "number") return Number.isFinite(value) ? value : 0;
+  if (typeof value === "bigint") return Number(value);
+  if (ArrayBuffer.isView(value)) return Array.prototype.reduce.call(value, (a, v) => a + total(v), 0);
+  if (Array.isArray(value)) return value.reduce((a, v) => a + total(v), 0);
+  if (value !== null && typeof value === "object") {
+    return Object.values(value).reduce((a, v) => a + total(v), 0);
+  }
+  return 0;
+}
+
+const plain = (_key, value) =>
+  typeof value === "bigint" ? Number(value) : ArrayBuffer.isView(value) ? Array.from(value) : value;
 let failures = 0;
 for (const file of process.argv.slice(2)) {
   const reader = new McapStreamReader({ decompressHandlers, validateCrcs: true });
@@ -37,6 +59,9 @@ for (const file of process.argv.slice(2)) {
       try {
         const message = channel.reader.readMessage(record.data);
         counts[channel.topic] = (counts[channel.topic] ?? 0) + 1;
+        sums[channel.topic] = (sums[channel.topic] ?? 0) + total(message);
+        first[channel.topic] ??= JSON.parse(JSON.stringify(message, plain));
+        last[channel.topic] = message;
         for (const t of message.transforms ?? []) {
           frames.add(`${t.header.frame_id}->${t.child_frame_id}`);
         }
@@ -47,5 +72,7 @@ for (const file of process.argv.slice(2)) {
     }
   }
 }
-console.log(JSON.stringify({ counts, failures, frames: [...frames].sort() }));
-process.exit(failures ? 1 : 0);
+for (const topic of Object.keys(last)) last[topic] = JSON.parse(JSON.stringify(last[topic], plain));
+console.log(JSON.stringify({ counts, failures, frames: [...frames].sort(), sums, first, last }));
+// exitCode, not process.exit(): that would cut a piped stdout at 64-128 KiB.
+process.exitCode = failures ? 1 : 0;

@@ -26,6 +26,7 @@ from vbi_ros.bag import BagReader
 
 from tests.conftest import REPO
 from tests.ros.conftest import Watched
+from tests.ros.test_tf import check_foxglove_s_libraries_read_what_mcap_ros2_reads, js_libraries
 
 pytestmark = pytest.mark.ros
 
@@ -352,3 +353,11 @@ def test_a_replay_whose_foxglove_port_is_taken_ends_with_one_line(
     (line,) = [text for text in done.stderr.splitlines() if text.startswith("vbi play:")]
     assert f"127.0.0.1:{port}" in line and "in use" in line, line
     assert "published" not in done.stdout
+
+
+@js_libraries
+def test_foxglove_s_own_libraries_read_the_sample_bag() -> None:
+    """The committed sample bag, a recording of the whole graph (the estimator's topics too,
+    which a short fresh bag has none of), read by Foxglove's libraries as mcap_ros2 reads it."""
+    result = check_foxglove_s_libraries_read_what_mcap_ros2_reads(sorted(SAMPLE.glob("*.mcap")))
+    assert {names.LATERAL_FREQUENCIES, names.SPECTRUM, names.BRIDGE_MODES} <= set(result["counts"])

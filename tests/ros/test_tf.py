@@ -11,6 +11,7 @@ interpolated linearly and the rotation by slerp between the bracketing transform
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import subprocess
 from collections.abc import Iterator
@@ -266,24 +267,78 @@ def test_the_deflected_deck_and_the_traffic_are_the_solver_s_at_each_marker_stam
         np.testing.assert_allclose(np.sort(boxes), boxes_x, rtol=0.0, atol=1e-9)
 
 
-@pytest.mark.skipif(
-    shutil.which("node") is None or not (JS / "node_modules").is_dir(),
-    reason="Foxglove's decoding libraries are not installed (make js)",
+def _plain(value: Any) -> Any:
+    """A decoded message as JSON data, as decode_bag.mjs writes it (NaN as None)."""
+    if isinstance(value, bool | str) or value is None:
+        return value
+    if isinstance(value, int | float):
+        return None if value != value else value
+    if isinstance(value, bytes | bytearray):
+        return list(value)
+    if hasattr(type(value), "__slots__") and not isinstance(value, list | tuple):
+        return {name: _plain(getattr(value, name)) for name in type(value).__slots__}
+    return [_plain(v) for v in value]
+
+
+def _total(value: Any) -> float:
+    """The sum of every finite number in a decoded message (booleans left out)."""
+    if isinstance(value, bool | str) or value is None:
+        return 0.0
+    if isinstance(value, int | float):
+        return float(value) if math.isfinite(value) else 0.0
+    if hasattr(type(value), "__slots__") and not isinstance(value, list | tuple):
+        return sum(_total(getattr(value, name)) for name in type(value).__slots__)
+    return sum(_total(v) for v in value)
+
+
+JS_MISSING = shutil.which("node") is None or not (JS / "node_modules").is_dir()
+js_libraries = pytest.mark.skipif(
+    JS_MISSING, reason="Foxglove's decoding libraries are not installed (make js)"
 )
-def test_foxglove_s_own_libraries_decode_every_message(bag: Path, messages: Messages) -> None:
-    """@mcap/core, @foxglove/rosmsg and @foxglove/rosmsg2-serialization, as Foxglove uses them."""
-    files = [str(path) for path in sorted(bag.glob("*.mcap"))]
+
+
+def check_foxglove_s_libraries_read_what_mcap_ros2_reads(files: list[Path]) -> dict[str, Any]:
+    """Decode ``files`` with Foxglove's libraries (decode_bag.mjs) and with ``mcap_ros2``:
+    no failure, the same counts, per topic the same sum of every number of every message and
+    the same first and last messages, field for field. Returns the script's result."""
     done = subprocess.run(
-        ["node", str(JS / "decode_bag.mjs"), *files],
+        ["node", str(JS / "decode_bag.mjs"), *map(str, files)],
         capture_output=True,
         text=True,
         timeout=120,
         check=False,
     )
     assert done.returncode == 0, done.stderr[-2000:]
-    result = json.loads(done.stdout)
+    result: dict[str, Any] = json.loads(done.stdout)
     assert result["failures"] == 0
-    assert result["counts"] == {topic: len(found) for topic, found in messages.items()}
+    counts: dict[str, int] = {}
+    sums: dict[str, float] = {}
+    first: dict[str, Any] = {}
+    last: dict[str, Any] = {}
+    for path in files:
+        with path.open("rb") as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            for _schema, channel, _message, msg in reader.iter_decoded_messages(
+                log_time_order=False
+            ):
+                topic = channel.topic
+                counts[topic] = counts.get(topic, 0) + 1
+                sums[topic] = sums.get(topic, 0.0) + _total(msg)
+                first.setdefault(topic, msg)
+                last[topic] = msg
+    assert result["counts"] == counts
+    assert result["sums"] == pytest.approx(sums, rel=1e-12)
+    for topic in counts:
+        assert result["first"][topic] == _plain(first[topic]), topic
+        assert result["last"][topic] == _plain(last[topic]), topic
+    return result
+
+
+@js_libraries
+def test_foxglove_s_own_libraries_decode_every_message(bag: Path) -> None:
+    """@mcap/core, @foxglove/rosmsg and @foxglove/rosmsg2-serialization, as Foxglove uses them,
+    read every message of a fresh bag as mcap_ros2 reads it."""
+    result = check_foxglove_s_libraries_read_what_mcap_ros2_reads(sorted(bag.glob("*.mcap")))
     assert {
         f"{names.MAP_FRAME}->{names.ODOM_FRAME}",
         f"{names.ODOM_FRAME}->{names.BASE_FRAME}",
