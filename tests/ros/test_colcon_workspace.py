@@ -1,8 +1,10 @@
-"""ros2_pkgs/vbi_ros builds in a colcon workspace and runs from its install space.
+"""ros2_pkgs builds in a colcon workspace and runs from its install space.
 
-The venv stands in for the Jazzy underlay (its ROS wheels, and the vbi_interfaces that
-``make setup`` built into it: building that package under colcon too would add about a
-minute). colcon builds vbi_ros with ``--symlink-install`` into a temporary workspace; a
+The venv stands in for the Jazzy underlay: its ROS wheels, and ``AMENT_PREFIX_PATH`` and
+``CMAKE_PREFIX_PATH`` set to its prefix, as sourcing ``/opt/ros/jazzy/setup.bash`` would set
+them. colcon builds the packages of ``ros2_pkgs/`` with ``--symlink-install`` into a
+temporary workspace: ``vbi_interfaces`` (ament_cmake and rosidl, about a minute) and
+``vbi_ros`` (ament_python, with ``sim_core``); ``tf2_msgs`` holds a ``COLCON_IGNORE``. A
 bash that sources the generated ``install/setup.sh`` (and nothing of the repository) then
 runs the installed ``vbi`` on the installed launch file, ``vbi launch vbi_ros
 kph_graph.launch.yaml``, for a quarter of a second of sim time. The kernels run as plain
@@ -22,7 +24,7 @@ import pytest
 
 from tests.conftest import REPO
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]  # about 20-30 s: a colcon build and a graph
+pytestmark = [pytest.mark.ros, pytest.mark.slow]  # about 1.5 min: a colcon build and a graph
 VENV_BIN = Path(sys.executable).parent
 
 
@@ -32,10 +34,11 @@ def test_the_workspace_builds_and_the_graph_runs_from_the_install_space(
     env = {k: v for k, v in ros_env.items() if k not in ("AMENT_PREFIX_PATH", "PYTHONPATH")}
     env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
     env["PATH"] = f"{VENV_BIN}{os.pathsep}{env.get('PATH', '')}"
+    underlay = {"AMENT_PREFIX_PATH": sys.prefix, "CMAKE_PREFIX_PATH": sys.prefix}
     build = subprocess.run(
         [
             *(str(VENV_BIN / "colcon"), "--log-base", str(tmp_path / "log"), "build"),
-            *("--base-paths", str(REPO / "ros2_pkgs" / "vbi_ros"), "--symlink-install"),
+            *("--base-paths", str(REPO / "ros2_pkgs"), "--symlink-install"),
             *(
                 "--build-base",
                 str(tmp_path / "build"),
@@ -44,22 +47,27 @@ def test_the_workspace_builds_and_the_graph_runs_from_the_install_space(
             ),
         ],
         cwd=tmp_path,
-        env=env,
+        env={**env, **underlay},
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=480,
         check=False,
     )
     assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
     install = tmp_path / "install"
+    # Every package of ros2_pkgs but the ignored copy of tf2_msgs.
+    assert sorted(p.name for p in install.iterdir() if p.is_dir()) == [
+        "vbi_interfaces",
+        "vbi_ros",
+    ]
     share = install / "vbi_ros" / "share" / "vbi_ros"
     assert (share / "launch" / "kph_graph.launch.yaml").is_file()
     assert (share / "dds" / "fastdds_local.xml").is_file()
     assert (install / "vbi_ros" / "lib" / "vbi_ros" / "simulator_node").is_file()
     where = (
-        "import sim_core, vbi_ros; from vbi_ros.launcher import find_launch_file; "
-        "print(sim_core.__file__, vbi_ros.__file__, find_launch_file('vbi_ros', "
-        "'kph_graph.launch.yaml'))"
+        "import sim_core, vbi_ros, vbi_interfaces; from vbi_ros.launcher import "
+        "find_launch_file; print(sim_core.__file__, vbi_ros.__file__, vbi_interfaces.__file__, "
+        "find_launch_file('vbi_ros', 'kph_graph.launch.yaml'))"
     )
     script = (
         f'. {install}/setup.sh && {sys.executable} -c "{where}" && '
@@ -78,8 +86,10 @@ def test_the_workspace_builds_and_the_graph_runs_from_the_install_space(
     assert run.returncode == 0, run.stderr[-3000:]
     first, summary = run.stdout.split("\n", 1)
     # The packages and the launch file come from the workspace, not from the repository.
-    sim_core, vbi_ros, launch_file = first.split()
-    assert all(Path(p).is_relative_to(tmp_path) for p in (sim_core, vbi_ros, launch_file))
+    sim_core, vbi_ros, interfaces, launch_file = first.split()
+    assert all(
+        Path(p).is_relative_to(tmp_path) for p in (sim_core, vbi_ros, interfaces, launch_file)
+    )
     assert Path(launch_file) == share / "launch" / "kph_graph.launch.yaml"
     result = json.loads(summary)
     assert result["reason"] == "simulator finished"
