@@ -382,9 +382,12 @@ class SimulatorNode(Node):
     def _step_until(self, deadline: float) -> None:
         """Step until the wall-clock ``deadline`` (s), the pace, the wind or the end stops it.
 
-        As fast as possible, the samples of up to :data:`_BURST` IMU instants are published
-        together (the same messages in the same order, a few ms of wall time later), so
-        that the subscribers take them in one wake-up instead of one each.
+        As fast as possible, the solver takes a block of steps per call
+        (``CrossingSimulation.advance``, the same samples as step by step), up to the next
+        sample that carries markers or diagnostics (they report the state at it), and the
+        samples of up to :data:`_BURST` IMU instants are published together (the same
+        messages in the same order, a few ms of wall time later), so that the subscribers
+        take them in one wake-up instead of one each. Paced, it takes one step at a time.
         """
         burst = _BURST if self.real_time_factor == 0.0 else 1
         diagnostics_every = max(1, round(self.scenario.imu.rate_hz))
@@ -400,22 +403,31 @@ class SimulatorNode(Node):
             if self._waiting_since is not None:
                 self.wind_wait_s += time.monotonic() - self._waiting_since
                 self._waiting_since = None
+            steps = 1 if self.real_time_factor > 0.0 else self._steps_to_report(diagnostics_every)
             try:
-                sample = self.sim.step()
+                block = self.sim.advance(steps)
             except SimCoreError as exc:
                 raise NodeFailure(f"simulation failed at t = {self.sim.t_s:.3f} s: {exc}") from exc
-            self.max_iterations = max(self.max_iterations, self.sim.last_iterations)
+            self.max_iterations = max(self.max_iterations, int(block.iterations.max()))
             if self.stream is not None:
                 self.stream.discard_before(self.sim.t_s)
-            if sample is not None:
-                self._pending.append(sample)
+            for i in range(block.t_s.size):
+                self._pending.append(block.sample(i))
                 k = self.samples_published + len(self._pending) - 1
-                if k % self.markers_every == 0:
+                if k % self.markers_every == 0:  # the block's last sample: the state is its
                     self._deflections[k] = self._deck_displacement()
                 # A sample that carries /diagnostics goes out at once: they report the
-                # simulation's state at that sample.
+                # simulation's state at that sample (the block's last).
                 if len(self._pending) >= burst or k % diagnostics_every == 0:
                     self._publish_pending()
+
+    def _steps_to_report(self, diagnostics_every: int) -> int:
+        """Solver steps to the next IMU sample that carries markers or diagnostics (sample k
+        falls on step ``k * imu_every``)."""
+        every = self.sim.imu_every
+        first = self.sim.step_index // every + 1  # the next sample
+        ahead = min((-first) % self.markers_every, (-first) % diagnostics_every)
+        return (first + ahead) * every - self.sim.step_index
 
     def _publish_pending(self) -> None:
         pending, self._pending = self._pending, []
