@@ -18,16 +18,52 @@ import json
 import os
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
+from packaging.specifiers import SpecifierSet
 
 from tests.conftest import REPO
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]  # about 1.5 min: a colcon build and a graph
 VENV_BIN = Path(sys.executable).parent
 
 
+def _setup_py_python_requires(package: Path) -> str:
+    """``python_requires`` of ``package``'s setup.py, as setuptools reads it."""
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "from setuptools._distutils.core import run_setup; "
+            "print(run_setup('setup.py', stop_after='init').python_requires)",
+        ],
+        cwd=package,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    )
+    return done.stdout.strip().splitlines()[-1]
+
+
+@pytest.mark.parametrize(
+    "package", ["pyproject.toml", "vbi_interfaces", "tf2_msgs", "vbi_ros"], ids=str
+)
+def test_the_python_packages_accept_python_3_11_and_3_12(package: str) -> None:
+    """Jazzy's Ubuntu 24.04 has Python 3.12; the pip install here runs on 3.11."""
+    if package == "vbi_ros":
+        required = _setup_py_python_requires(REPO / "ros2_pkgs" / "vbi_ros")
+    else:
+        path = REPO / package if package.endswith(".toml") else REPO / "ros2_pkgs" / package
+        pyproject = path if path.is_file() else path / "pyproject.toml"
+        required = tomllib.loads(pyproject.read_text())["project"]["requires-python"]
+    accepted = SpecifierSet(required)
+    assert {"3.11", "3.12"} <= set(accepted.filter(["3.10", "3.11", "3.12"])), required
+
+
+@pytest.mark.ros
+@pytest.mark.slow  # about 1.5 min: a colcon build and a graph
 def test_the_workspace_builds_and_the_graph_runs_from_the_install_space(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
