@@ -12,6 +12,7 @@
   <!-- ROS packages (rosdep resolves them to ros-jazzy-*). -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -23,8 +24,9 @@
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>vbi_interfaces</exec_depend>
   <!-- Python packages: keys of rosdep's python.yaml (apt, or pip for the *-pip keys and
-       mcap-ros2-support, which brings mcap). dask, distributed and foxglove-sdk have no
-       rosdep key: pip install them (docs/ros.md). -->
+       mcap-ros2-support, which brings mcap, lz4 and zstandard; rosbags brings apsw).
+       dask, distributed and foxglove-sdk have no rosdep key: pip install them
+       (docs/ros.md). -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

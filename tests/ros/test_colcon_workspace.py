@@ -14,12 +14,14 @@ install path would compile them all again (about 45 s).
 
 from __future__ import annotations
 
+import ast
 import json
 import os
 import subprocess
 import sys
 import tomllib
 from pathlib import Path
+from xml.etree import ElementTree
 
 import pytest
 from packaging.specifiers import SpecifierSet
@@ -60,6 +62,49 @@ def test_the_python_packages_accept_python_3_11_and_3_12(package: str) -> None:
         required = tomllib.loads(pyproject.read_text())["project"]["requires-python"]
     accepted = SpecifierSet(required)
     assert {"3.11", "3.12"} <= set(accepted.filter(["3.10", "3.11", "3.12"])), required
+
+
+#: The rosdep key that provides each third-party module imported by vbi_ros and sim_core
+#: (a ROS package's key is its name); None: no rosdep key (pip, docs/ros.md) or optional.
+ROSDEP_KEYS: dict[str, str | None] = {
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "yaml": "python3-yaml",
+    "matplotlib": "python3-matplotlib",
+    "numba": "python3-numba",
+    "mcap": "mcap-ros2-support",  # brings mcap, which brings lz4 and zstandard
+    "zstandard": "mcap-ros2-support",
+    "rosbags": "python3-rosbags-pip",
+    "apsw": "python3-rosbags-pip",  # a dependency of rosbags
+    "distributed": None,  # vbi campaign
+    "foxglove": None,  # foxglove-sdk, --foxglove
+    "pyoma2": None,  # optional, the benchmarks' peer
+}
+OWN = {"sim_core", "vbi_ros"}
+
+
+def _third_party_imports() -> set[str]:
+    found: set[str] = set()
+    for root in (REPO / "sim_core", REPO / "ros2_pkgs" / "vbi_ros" / "vbi_ros"):
+        for path in root.rglob("*.py"):
+            for node in ast.walk(ast.parse(path.read_text(), str(path))):
+                if isinstance(node, ast.Import):
+                    found |= {alias.name.split(".")[0] for alias in node.names}
+                elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                    found.add(node.module.split(".")[0])
+    return found - set(sys.stdlib_module_names) - OWN
+
+
+def test_package_xml_declares_every_runtime_dependency_by_its_rosdep_key() -> None:
+    """Each module that the code imports is an exec_depend of vbi_ros (by its rosdep key, a
+    ROS package by its name), and each exec_depend is imported."""
+    root = ElementTree.parse(REPO / "ros2_pkgs" / "vbi_ros" / "package.xml").getroot()
+    declared = {e.text.strip() for e in root.iter("exec_depend") if e.text}
+    # Any other module is a ROS package, whose Python package is named as the package.
+    keys = {module: ROSDEP_KEYS.get(module, module) for module in _third_party_imports()}
+    needed = {key for key in keys.values() if key is not None}
+    assert needed - declared == set(), "imported but not declared in package.xml"
+    assert declared - needed == set(), "declared in package.xml but imported nowhere"
 
 
 @pytest.mark.ros
