@@ -2,7 +2,8 @@
 ``vbi info`` counts what it counts on the MCAP original, ``vbi identify`` finds the same
 frequencies, and the reader gives the same messages; rosbag2's message compression too;
 ``vbi compare`` gives the same verdict on db3 copies of two campaigns, and ``vbi play``
-republishes a db3 bag's messages byte for byte."""
+republishes a db3 bag's messages byte for byte. MCAP bags that rosbag2 compressed file by
+file are read through rosbags too."""
 
 from __future__ import annotations
 
@@ -115,6 +116,35 @@ def test_a_message_compressed_db3_bag_and_a_bare_db3_file(
     for bag in (compressed, next(convert(source, tmp_path / "plain").glob("*.db3"))):
         assert {n: t.count for n, t in BagReader(bag).topics.items()} == counts
         assert run_json(capsys, "identify", str(bag), *SETTINGS)["result"] == whole["result"]
+
+
+def test_a_file_compressed_mcap_bag_reads_as_its_original(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """rosbag2's ``--compression-mode file`` on MCAP storage: each file zstd-compressed
+    whole (``NAME.mcap.zstd``), read through rosbags."""
+    source = tmp_path / "drive"
+    counts = write_drive_bag(source)
+    bag = tmp_path / "whole"
+    subprocess.run(
+        [
+            *(str(CONVERT), "--src", str(source), "--dst", str(bag), "--dst-storage", "mcap"),
+            *("--compress", "zstd", "--compress-mode", "file"),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    assert [p.name for p in bag.glob("*.mcap*")] == ["whole.mcap.zstd"]
+    info = run_json(capsys, "info", str(bag))
+    assert info["storage"] == "mcap" and info["complete"] and not info["warnings"]
+    assert {t["name"]: t["count"] for t in info["topics"]} == counts  # type: ignore[union-attr]
+    reader, original = BagReader(bag), BagReader(source)
+    assert reader.compression == "zstd"
+    assert [(m.topic, m.log_time_ns, m.data) for m in reader.messages()] == [
+        (m.topic, m.log_time_ns, m.data) for m in original.messages()
+    ]
+    want = run_json(capsys, "identify", str(source), *SETTINGS)
+    assert run_json(capsys, "identify", str(bag), *SETTINGS)["result"] == want["result"]
 
 
 def test_a_file_that_is_not_an_sqlite3_bag_is_one_line(tmp_path: Path) -> None:

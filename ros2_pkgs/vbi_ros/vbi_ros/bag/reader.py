@@ -17,8 +17,10 @@ byte offset, topics and log-time range), unless it was opened with ``drop_damage
 (what ``vbi bag reindex`` does), which reads every other chunk and says what it dropped.
 
 sqlite3 bags (``storage_identifier: sqlite3``, ``.db3`` files; split, and rosbag2's file or
-message compression too) are read with rosbags (:class:`rosbags.rosbag2.Reader`), once at
-opening for the exact per-topic counts and time spans. A topic whose bag has no ros2msg
+message compression too), and MCAP bags that rosbag2 compressed file by file
+(``compression_mode: file``, ``NAME_0.mcap.zstd``), are read with rosbags
+(:class:`rosbags.rosbag2.Reader`, which decompresses such files into a temporary copy), once
+at opening for the exact per-topic counts and time spans. A topic whose bag has no ros2msg
 definition (sqlite3 schema below 4) takes the installed one
 (:func:`~vbi_ros.bag.definitions.message_definition`) when there is one.
 
@@ -485,7 +487,7 @@ def _qos_mapping(qos: Any) -> dict[str, Any]:
 
 
 @contextlib.contextmanager
-def _rosbags_errors(path: Path, doing: str) -> Iterator[None]:
+def _rosbags_errors(path: Path, doing: str, kind: str = "sqlite3 bag") -> Iterator[None]:
     """Turn rosbags', apsw's and zstd's errors into one :class:`BagError` line."""
     import apsw
     from rosbags.rosbag2 import ReaderError
@@ -494,24 +496,26 @@ def _rosbags_errors(path: Path, doing: str) -> Iterator[None]:
         yield
     except (ReaderError, apsw.Error, ZstdError, OSError) as exc:
         text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise BagError(f"{path}: {doing} the sqlite3 bag ({text})") from None
+        raise BagError(f"{path}: {doing} the {kind} ({text})") from None
 
 
 class _Sqlite3Bag:
     """The topics and messages of an sqlite3 bag (a directory with ``metadata.yaml``, or one
-    ``.db3`` file), read with rosbags; same attributes as :class:`_McapFile`."""
+    ``.db3`` file), or of a file-compressed bag (``kind``), read with rosbags; same
+    attributes as :class:`_McapFile`."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, kind: str = "sqlite3 bag") -> None:
         from rosbags.rosbag2 import Reader
 
         self.file_path = path
+        self.kind = kind
         self.warnings: list[str] = []
         self.damaged: list[DamagedChunk] = []
         self.record_metadata: dict[str, Any] = {}
         self.compression = ""
         self.complete = True
         self.topics: dict[str, TopicInfo] = {}
-        with _rosbags_errors(path, "cannot open"):
+        with _rosbags_errors(path, "cannot open", kind):
             self._reader = Reader(path)
             self._reader.open()
         self._connections: dict[str, Any] = {}
@@ -519,7 +523,7 @@ class _Sqlite3Bag:
             self.compression = self._reader.compression_format or ""
             for connection in self._reader.connections:
                 self._add_connection(connection)
-            with _rosbags_errors(self.file_path, "cannot read"):
+            with _rosbags_errors(self.file_path, "cannot read", kind):
                 for connection, t_ns, _data in self._reader.messages(self._selected(None)):
                     _add_time(self.topics[connection.topic], t_ns)
         except BaseException:
@@ -572,7 +576,7 @@ class _Sqlite3Bag:
         selected = self._selected(wanted)
         if not selected:
             return
-        with _rosbags_errors(self.file_path, "cannot read"):
+        with _rosbags_errors(self.file_path, "cannot read", self.kind):
             for connection, t_ns, data in self._reader.messages(selected, start_ns, end_ns):
                 yield RawMessage(connection.topic, t_ns, bytes(data))
 
@@ -622,13 +626,17 @@ class BagReader:
         )
         self.warnings: list[str] = []
         self._files: list[_McapFile | _Sqlite3Bag] = []
-        if self.storage == "sqlite3" and found.metadata_path and self.path.is_dir():
+        # rosbag2's file compression (each closed file compressed whole, any storage).
+        whole_files = str(self.metadata.get("compression_mode") or "").lower() == "file"
+        if whole_files and self.path.is_dir():
+            self._files.append(_Sqlite3Bag(self.path, "file-compressed bag"))
+        elif self.storage == "sqlite3" and found.metadata_path and self.path.is_dir():
             self._files.append(_Sqlite3Bag(self.path))  # rosbags reads splits, compression
         elif self.storage == "sqlite3":
             self._files += [_Sqlite3Bag(p) for p in self.file_paths]
         else:
             self._files += self._open_mcap(found)
-        if self.storage == "mcap":  # without a last file that was left out
+        if self.storage == "mcap" and not whole_files:  # without a last file left out
             self.file_paths = [f.file_path for f in self._files]
         self.damaged: list[DamagedChunk] = [c for f in self._files for c in f.damaged]
         self.complete = all(f.complete for f in self._files)
