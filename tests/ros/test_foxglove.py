@@ -1,11 +1,15 @@
-"""``vbi launch --foxglove``: the live graph over the Foxglove WebSocket protocol.
+"""``vbi launch --foxglove`` and ``vbi play --foxglove``: the graph over the Foxglove WebSocket
+protocol, and the layout and bag that Foxglove opens.
 
 A client speaking the protocol (tornado's WebSocket client with the SDK's subprotocol, the
 JSON control messages and the binary message frames of the Foxglove WebSocket spec) connects
-to the server on 127.0.0.1, checks that the IMU, ``/tf`` and ``/bridge/markers`` are advertised
-with ros2msg schemas and CDR, subscribes to them, and decodes what arrives with a decoder built
-from the advertised schema text alone (``mcap_ros2``'s, as Foxglove builds its own from the
-schema), not from the installed message classes.
+to the server on 127.0.0.1, checks that the IMU, ``/tf``, ``/tf_static`` and ``/bridge/markers``
+are advertised with ros2msg schemas and CDR, subscribes to them, and decodes what arrives with
+a decoder built from the advertised schema text alone (``mcap_ros2``'s, as Foxglove builds its
+own from the schema), not from the installed message classes: for the live graph (by
+``--foxglove-port`` and by a launch file's ``foxglove`` node) and for a replay of the sample
+bag. Also: a replay's port in use, the layout's topics and message paths, and Foxglove's own
+decoding libraries on the sample bag.
 """
 
 from __future__ import annotations
@@ -23,7 +27,9 @@ from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 from vbi_ros import names
 from vbi_ros.bag import BagReader
+from vbi_ros.bag.frames import sensor_transforms
 
+from sim_core import scenario as scenario_module
 from tests.conftest import REPO
 from tests.ros.conftest import Watched
 from tests.ros.test_tf import check_foxglove_s_libraries_read_what_mcap_ros2_reads, js_libraries
@@ -179,7 +185,7 @@ def test_the_live_graph_is_served_to_foxglove(
     spawn: Callable[[list[str]], Watched], tmp_path: Path, how: str
 ) -> None:
     """``vbi launch --foxglove-port 0`` (which implies ``--foxglove``), and a launch file with
-    a ``foxglove`` node."""
+    a ``foxglove`` node: the IMU, /tf, /tf_static and /bridge/markers of the live graph."""
     if how == "launch file":
         launch_file = tmp_path / "foxglove.launch.yaml"
         launch_file.write_text(LAUNCH_FILE, encoding="utf-8")
@@ -200,8 +206,19 @@ def test_the_live_graph_is_served_to_foxglove(
             "60",
         ]
     )
-    channels, received = asyncio.run(watch(served_port(launch)))
+    channels, received = asyncio.run(
+        watch(served_port(launch), {**WANTED, names.TF_STATIC: STATIC_TYPE})
+    )
     check_served(channels, received)
+    # The static frames, latched in the live graph: the client, which subscribed after the
+    # simulator published them, gets them at the sensor model's mounts.
+    mounts = {
+        (t.parent, t.child, t.x_m, t.y_m, t.z_m)
+        for t in sensor_transforms(scenario_module.preset("kph"))
+    }
+    assert {(p, c, x, y, z) for _t, p, c, x, y, z, _w in frames(received[names.TF_STATIC][0])} == (
+        mounts
+    )
 
     assert launch.stop() == 130  # the launcher's status when stopped by SIGINT
     assert "Traceback" not in "\n".join(launch.lines)
