@@ -308,8 +308,25 @@ def cable_stiffness(xi: np.ndarray, xj: np.ndarray, ea_n: float, tension_n: floa
     ``ea_n`` is E_eq A (N); ``tension_n`` the tension N giving the string stiffness N/L.
     """
     d = np.asarray(xj, float) - np.asarray(xi, float)
-    length = float(np.linalg.norm(d))
-    e = d / length
-    ee = np.outer(e, e)
-    k3 = ea_n / length * ee + tension_n / length * (np.eye(3) - ee)
-    return np.block([[k3, -k3], [-k3, k3]])
+    return cable_stiffness_many(d[None, :], np.array([ea_n]), np.array([tension_n]))[0]
+
+
+def cable_stiffness_many(
+    chord_m: np.ndarray, ea_n: np.ndarray, tension_n: np.ndarray
+) -> np.ndarray:
+    """Bar stiffnesses (n, 6, 6) of n cables with chords ``xj - xi`` (n, 3) m, E_eq A (n,)
+    N and tensions (n,) N: ``K3 = E_eq A / L e e^T + T / L (I - e e^T)`` and
+    ``[[K3, -K3], [-K3, K3]]`` for the translations of both ends."""
+    d = np.asarray(chord_m, float)
+    length = np.array([float(np.linalg.norm(row)) for row in d])
+    e = d / length[:, None]
+    ee = e[:, :, None] * e[:, None, :]
+    ea = np.asarray(ea_n, float)
+    tension = np.asarray(tension_n, float)
+    k3 = (ea / length)[:, None, None] * ee + (tension / length)[:, None, None] * (np.eye(3) - ee)
+    out = np.empty((d.shape[0], 6, 6))
+    out[:, :3, :3] = k3
+    out[:, :3, 3:] = -k3
+    out[:, 3:, :3] = -k3
+    out[:, 3:, 3:] = k3
+    return out

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from sim_core.fe.damping import rayleigh_ratio
-from sim_core.fe.elements import cable_stiffness, ernst_modulus
+from sim_core.fe.elements import cable_stiffness_many, ernst_modulus
 from sim_core.fe.errors import FeError, ModelDefinitionError
 from sim_core.fe.modal import ModalResult, classify, energy_shares, solve_eigen
 
@@ -187,12 +187,12 @@ class StructuralModel:
         if n_c == 0:
             return self._stiffness_base
         ea = self._ernst_ea(tensions_n)
-        origin = np.zeros(3)
-        blocks = [
-            cable_stiffness(origin, c.unit[k] * c.length_m[k], ea[k], tensions_n[k])
-            for k in range(n_c)
-        ]
-        k_cables = sp.block_diag(blocks, format="csr")
+        blocks = cable_stiffness_many(c.unit * c.length_m[:, None], ea, tensions_n)
+        # block diagonal, without the blocks' zero entries (as scipy's block_diag)
+        k_cables = sp.bsr_matrix(
+            (blocks, np.arange(n_c), np.arange(n_c + 1)), shape=(6 * n_c, 6 * n_c)
+        ).tocsr()
+        k_cables.eliminate_zeros()
         gather = self._cable_gather
         return (self._stiffness_base + gather.T @ k_cables @ gather).tocsr()
 

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from sim_core.kernels._jit import helper, kernel
 from sim_core.kernels.wind import interp_at
 
@@ -43,3 +45,34 @@ def bilinear(t_grid: Any, x_grid: Any, stack: Any, t: Any, x: Any, out: Any) -> 
             f = stack[c]
             left = w00 * f[i, j] + w01 * f[i, j + 1]
             out[c, p] = left + w10 * f[i + 1, j] + w11 * f[i + 1, j + 1]
+
+
+@kernel
+def bilinear_grid(
+    t_grid: Any, x_grid: Any, stack: Any, components: Any, t: Any, x: Any, out: Any
+) -> None:
+    """``out[k, b, p]`` (K, B, P): component ``components[k]`` of ``stack`` at every time
+    t[b] (B,) and station x[p] (P,): :func:`bilinear`'s numbers, each time's and each
+    station's bracket found once."""
+    rows = np.empty(t.size, dtype=np.intp)
+    row_weight = np.empty(t.size)
+    for q in range(t.size):
+        rows[q], row_weight[q] = bracket(t_grid, t[q])
+    columns = np.empty(x.size, dtype=np.intp)
+    column_weight = np.empty(x.size)
+    for p in range(x.size):
+        columns[p], column_weight[p] = bracket(x_grid, x[p])
+    for q in range(t.size):
+        i = rows[q]
+        a = row_weight[q]
+        for p in range(x.size):
+            j = columns[p]
+            b = column_weight[p]
+            w00 = (1.0 - a) * (1.0 - b)
+            w01 = (1.0 - a) * b
+            w10 = a * (1.0 - b)
+            w11 = a * b
+            for k in range(components.size):
+                f = stack[components[k]]
+                left = w00 * f[i, j] + w01 * f[i, j + 1]
+                out[k, q, p] = left + w10 * f[i + 1, j] + w11 * f[i + 1, j + 1]

@@ -84,9 +84,8 @@ class FieldDeckLoad:
         """Gusts u and w (B, n_nodes) of the nodes' tributaries at times t_s (B,), m/s
         (elementwise in time, so a block of steps gets the values of step-by-step
         sampling)."""
-        t = np.asarray(t_s, dtype=np.float64).reshape(-1, 1)
-        gust = self.field.sample(t, self.stations_m[None, :])
-        return (self._average @ gust.u.T).T, (self._average @ gust.w.T).T
+        gust_u, gust_w = self.field.sample_grid(t_s, self.stations_m, ("u", "w"))
+        return (self._average @ gust_u.T).T, (self._average @ gust_w.T).T
 
     def forces_from_gusts(
         self,

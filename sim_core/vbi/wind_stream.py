@@ -134,6 +134,12 @@ class WindStream:
         """Gusts by bilinear interpolation, as :meth:`SampledWindField.sample`."""
         return self._current().sample(t_s, x_m)
 
+    def sample_grid(
+        self, t_s: ArrayLike, x_m: ArrayLike, components: tuple[str, ...] = ("u", "v", "w")
+    ) -> FloatArray:
+        """Gusts at every time and station, as :meth:`SampledWindField.sample_grid`."""
+        return self._current().sample_grid(t_s, x_m, components)
+
     def velocity_map(self, t_s: ArrayLike, x_m: ArrayLike) -> FloatArray:
         """Total wind velocity in map axes, as :meth:`SampledWindField.velocity_map`."""
         return self._current().velocity_map(t_s, x_m)

@@ -251,6 +251,10 @@ def _chirp_kernel(m_len: int, n_samples: int, length: int) -> NDArray[np.complex
     return np.asarray(np.fft.fft(chirp) / length, dtype=np.complex128)
 
 
+#: The gust components in the order of the sampling kernels' stack.
+_COMPONENTS = ("u", "v", "w")
+
+
 @dataclass(frozen=True)
 class WindSample:
     """Gust components at a set of points and one instant, m/s, each of the points' shape.
@@ -298,7 +302,7 @@ class SampledWindField:
         if x.ndim != 1 or x.size < 1 or np.any(np.diff(x) <= 0.0):
             raise WindInputError(f"x_m must be a strictly increasing 1D array, shape {x.shape}")
         arrays = []
-        for name in ("u_mps", "v_mps", "w_mps"):
+        for name in (f"{c}_mps" for c in _COMPONENTS):
             value = np.asarray(getattr(self, name), dtype=float)
             if value.shape != (t.size, x.size):
                 raise WindInputError(
@@ -335,14 +339,7 @@ class SampledWindField:
             WindTimeRangeError: if a time lies outside ``[t_start_s, t_end_s]``.
         """
         t, x = np.broadcast_arrays(np.asarray(t_s, dtype=float), np.asarray(x_m, dtype=float))
-        if np.any(~np.isfinite(t)) or np.any(~np.isfinite(x)):
-            raise WindInputError("sample times and stations must be finite")
-        tolerance = 1e-9 * max(1.0, abs(self.t_end_s))
-        if t.size and (t.min() < self.t_start_s - tolerance or t.max() > self.t_end_s + tolerance):
-            raise WindTimeRangeError(
-                f"wind asked for t in [{t.min():.6g}, {t.max():.6g}] s but the field holds "
-                f"[{self.t_start_s:.6g}, {self.t_end_s:.6g}] s"
-            )
+        self._check_points(t, x)
         value = np.empty((3, t.size))
         field_kernels.bilinear(
             self.t_s,
@@ -354,6 +351,35 @@ class SampledWindField:
         )
         value = value.reshape(3, *t.shape)
         return WindSample(u=value[0], v=value[1], w=value[2])
+
+    def sample_grid(
+        self, t_s: ArrayLike, x_m: ArrayLike, components: tuple[str, ...] = ("u", "v", "w")
+    ) -> FloatArray:
+        """The gust ``components`` (K, B, P), m/s, at every time t_s (B,) and station x_m
+        (P,): :meth:`sample`'s numbers at ``t_s[:, None]``, ``x_m[None, :]``, each time's
+        and station's interval found once.
+
+        Raises:
+            WindTimeRangeError: if a time lies outside ``[t_start_s, t_end_s]``.
+        """
+        t = np.ascontiguousarray(t_s, dtype=np.float64).ravel()
+        x = np.ascontiguousarray(x_m, dtype=np.float64).ravel()
+        self._check_points(t, x)
+        which = np.array([_COMPONENTS.index(c) for c in components], dtype=np.intp)
+        value = np.empty((which.size, t.size, x.size))
+        field_kernels.bilinear_grid(self.t_s, self.x_m, self._stack, which, t, x, value)
+        return value
+
+    def _check_points(self, t: FloatArray, x: FloatArray) -> None:
+        """Finite times and stations, the times within the field's span."""
+        if np.any(~np.isfinite(t)) or np.any(~np.isfinite(x)):
+            raise WindInputError("sample times and stations must be finite")
+        tolerance = 1e-9 * max(1.0, abs(self.t_end_s))
+        if t.size and (t.min() < self.t_start_s - tolerance or t.max() > self.t_end_s + tolerance):
+            raise WindTimeRangeError(
+                f"wind asked for t in [{t.min():.6g}, {t.max():.6g}] s but the field holds "
+                f"[{self.t_start_s:.6g}, {self.t_end_s:.6g}] s"
+            )
 
     def velocity_map(self, t_s: ArrayLike, x_m: ArrayLike) -> FloatArray:
         """Total wind velocity (mean + gust) in map axes, shape (..., 3), m/s.

@@ -8,6 +8,8 @@ import pytest
 from sim_core.fe import BeamSection, ModelDefinitionError, ernst_modulus
 from sim_core.fe.elements import (
     beam_transformation,
+    cable_stiffness,
+    cable_stiffness_many,
     local_consistent_mass,
     local_geometric_stiffness,
     local_stiffness,
@@ -85,3 +87,23 @@ def test_ernst_modulus_limits() -> None:
 def test_bad_orientation_vector_is_named() -> None:
     with pytest.raises(ModelDefinitionError, match="parallel"):
         rotation_matrix(np.zeros(3), np.array([0.0, 0.0, 5.0]), np.array([0.0, 0.0, 1.0]))
+
+
+def test_cable_stiffness_many_is_each_cable_alone() -> None:
+    """The batch form gives each cable's (6, 6) block bit for bit: symmetric, the axial
+    stiffness E A / L along the chord and the string stiffness T / L across it."""
+    rng = np.random.default_rng(4)
+    chords = rng.normal(0.0, 50.0, (6, 3))
+    ea = rng.uniform(1e9, 3e9, 6)
+    tension = rng.uniform(1e6, 5e6, 6)
+    many = cable_stiffness_many(chords, ea, tension)
+    for k in range(6):
+        one = cable_stiffness(np.zeros(3), chords[k], float(ea[k]), float(tension[k]))
+        assert np.array_equal(one, many[k])
+        length = np.linalg.norm(chords[k])
+        e = chords[k] / length
+        normal = np.cross(e, [0.0, 0.0, 1.0])
+        normal /= np.linalg.norm(normal)
+        assert e @ one[:3, :3] @ e == pytest.approx(ea[k] / length, rel=1e-12)
+        assert normal @ one[:3, :3] @ normal == pytest.approx(tension[k] / length, rel=1e-12)
+        np.testing.assert_allclose(one, one.T, rtol=0, atol=1e-6)

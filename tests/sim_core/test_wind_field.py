@@ -408,6 +408,24 @@ def test_sample_agrees_with_scipy_on_an_uneven_grid_and_keeps_the_shape() -> Non
     np.testing.assert_allclose(one.sample(t[0], x[4]).u, u[0, 4])
 
 
+def test_sample_grid_is_sample_at_every_time_and_station_bit_for_bit() -> None:
+    """The grid form (each interval found once) gives sample's numbers, for the components
+    asked for, in their order; times outside the field still raise."""
+    rng = np.random.default_rng(9)
+    t = np.cumsum(rng.uniform(0.02, 0.08, 40))
+    x = np.cumsum(rng.uniform(1.0, 9.0, 15)) - 30.0
+    u, v, w = (rng.normal(size=(t.size, x.size)) for _ in range(3))
+    field = SampledWindField(t_s=t, x_m=x, u_mps=u, v_mps=v, w_mps=w, mean_speed_mps=20.0)
+    times = np.concatenate([t[[0, 7, -1]], rng.uniform(t[0], t[-1], 20)])
+    stations = np.concatenate([x[[0, 4]], [x[0] - 3.0, x[-1] + 2.0], rng.uniform(-30, 90, 9)])
+    gust = field.sample(times[:, None], stations[None, :])
+    grid = field.sample_grid(times, stations, ("w", "u"))
+    assert grid.shape == (2, times.size, stations.size)
+    assert np.array_equal(grid[0], gust.w) and np.array_equal(grid[1], gust.u)
+    with pytest.raises(WindTimeRangeError):
+        field.sample_grid(np.array([t[-1] + 1.0]), stations)
+
+
 def _assert_acceptance(fields: list[SampledWindField], config: WindConfig) -> None:
     """The acceptance statistics over the seeds' fields: u over all of them, w over the first
     8 (variance within 5 %, PSD bands within 20 % from below 0.013 Hz to above 1.5 Hz,
