@@ -12,10 +12,10 @@ CPU seconds of the nodes (``/proc``: the other nodes' with and without the foxgl
 its own), figures that the machine's load blurs far less than wall time; a first,
 uncounted run warms the kernels' cache (a cold one compiles them inside the timed stepping).
 A last run has a slow viewer: a Foxglove WebSocket client that subscribes to every channel and
-then reads one message every 50 ms; the recorder must still get every message (the counts of
+then reads one frame every 50 ms; the recorder must still get every message (the counts of
 ``bench_graph.expected_counts``) and the bag be closed, and the viewer must have read messages
-(else the check proves nothing). Exit status 1 if the target is missed, the slow viewer cost
-the recorder a message or read none.
+and subscribed to the IMU (else the check proves nothing). Exit status 1 if the target is
+missed, the slow viewer cost the recorder a message or read nothing of the IMU.
 
 ``python benchmarks/bench_foxglove.py --pairs 3 --duration 15`` (the defaults).
 """
@@ -154,8 +154,13 @@ def _factor(
 
 
 def _slow_viewer(port: int, stop: threading.Event, counts: dict[str, int]) -> None:
-    """Subscribe to every channel, then read one message per 50 ms until ``stop``."""
+    """Wait until the graph's channels are advertised (the IMU's, then 1 s without a new one:
+    nothing is subscribed yet, so only control frames come, at once), subscribe to every one
+    (and to any advertised later), then read one frame per 50 ms until ``stop``. Subscribing
+    at the first advertisement instead would flood the socket with the first channels' data,
+    behind which the later advertisements wait, unread."""
     from tornado.websocket import websocket_connect
+    from vbi_ros import names
 
     async def view() -> None:
         deadline = time.monotonic() + 120.0
@@ -169,26 +174,36 @@ def _slow_viewer(port: int, stop: threading.Event, counts: dict[str, int]) -> No
                 if time.monotonic() > deadline:
                     raise
                 await asyncio.sleep(0.2)
-        subscribed = 0
+        advertised: dict[int, str] = {}
+        subscribed: set[int] = set()
+
+        async def subscribe() -> None:
+            new = sorted(set(advertised) - subscribed)
+            if new:
+                subs = [{"id": channel, "channelId": channel} for channel in new]
+                await ws.write_message(json.dumps({"op": "subscribe", "subscriptions": subs}))
+                subscribed.update(new)
+
         while not stop.is_set():
             try:
                 frame = await asyncio.wait_for(ws.read_message(), timeout=1.0)
             except TimeoutError:
+                if names.IMU in advertised.values():
+                    await subscribe()  # 1 s without a new channel once the IMU's is there
                 continue
             if frame is None:
                 break
             if isinstance(frame, str):
                 data = json.loads(frame)
                 if data["op"] == "advertise":
-                    subs = []
-                    for channel in data["channels"]:
-                        subscribed += 1
-                        subs.append({"id": subscribed, "channelId": channel["id"]})
-                    await ws.write_message(json.dumps({"op": "subscribe", "subscriptions": subs}))
+                    advertised.update({c["id"]: c["topic"] for c in data["channels"]})
+                    if subscribed:
+                        await subscribe()
                 continue
             counts["messages"] = counts.get("messages", 0) + 1
             await asyncio.sleep(0.05)
-        counts["channels"] = subscribed
+        counts["channels"] = len(subscribed)
+        counts["imu"] = int(any(advertised[c] == names.IMU for c in subscribed))
         ws.close()
 
     asyncio.run(view())
@@ -294,9 +309,9 @@ def main(pairs: int = PAIRS, duration_s: float = DURATION_S) -> int:
         + ("got every message" if not short and complete else f"LOST MESSAGES {short}"),
         flush=True,
     )
-    viewed = seen.get("messages", 0) > 0
+    viewed = seen.get("messages", 0) > 0 and seen.get("imu", 0) == 1
     if not viewed:
-        print("the slow viewer read no message: the check proves nothing", flush=True)
+        print("the slow viewer read nothing of the IMU: the check proves nothing", flush=True)
     return 0 if ratio >= 0.9 and not short and complete and viewed else 1
 
 
