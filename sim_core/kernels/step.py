@@ -156,24 +156,19 @@ def interpolate_rows(table: Any, row: Any, s: Any, on: Any, sign: Any, out: Any)
 
 
 @helper
-def gather_row(is_dense: bool, index: Any, value: Any, on: Any, u: Any, p: int) -> float:
-    """``(G u)[p]`` for the rows ``(index, value)``: zero off the deck (``on[p]`` false)."""
-    if not on[p]:
-        return 0.0
-    if is_dense:
-        return dot(value[p], u)  # type: ignore[no-any-return]
-    acc = 0.0
-    for k in range(value.shape[1]):
-        acc += value[p, k] * u[index[p, k]]
-    return acc
-
-
-@helper
 def gather(is_dense: bool, index: Any, value: Any, on: Any, u: Any, out: Any) -> None:
     """``out = G u`` (P,) for the rows ``(index, value)``, zero where ``on`` is false (the
     rows are zero off the deck)."""
     for p in range(out.size):
-        out[p] = gather_row(is_dense, index, value, on, u, p)
+        if not on[p]:
+            out[p] = 0.0
+        elif is_dense:
+            out[p] = dot(value[p], u)
+        else:
+            acc = 0.0
+            for k in range(value.shape[1]):
+                acc += value[p, k] * u[index[p, k]]
+            out[p] = acc
 
 
 @helper
@@ -182,7 +177,16 @@ def gather_some(
 ) -> None:
     """``out[i] = (G u)[which[i]]`` (C,): :func:`gather`'s rows ``which`` only."""
     for i in range(which.size):
-        out[i] = gather_row(is_dense, index, value, on, u, which[i])
+        p = which[i]
+        if not on[p]:
+            out[i] = 0.0
+        elif is_dense:
+            out[i] = dot(value[p], u)
+        else:
+            acc = 0.0
+            for k in range(value.shape[1]):
+                acc += value[p, k] * u[index[p, k]]
+            out[i] = acc
 
 
 @kernel
