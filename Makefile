@@ -57,10 +57,9 @@ $(TF2_STAMP): $(IFACE_STAMP) $(TF2_SRC)
 	  --disable-pip-version-check --no-build-isolation ./$(TF2_DIR)
 	touch $@
 
-# Foxglove's own decoding libraries (pinned in tests/js/package-lock.json), for the test that
-# decodes a bag with them (tests/ros/test_tf.py; skipped without them). Needs node and npm.
-# Foxglove's own decoding libraries for tests/ros/test_tf.py (pinned in package-lock.json);
-# without npm the test says so and skips that check.
+# Foxglove's own decoding libraries (pinned in tests/js/package-lock.json), for the tests that
+# decode bags with them (tests/ros/test_tf.py). Needs node and npm; without npm the tests say
+# so and skip that check.
 JS_STAMP := tests/js/node_modules/.vbi-js
 
 js: $(JS_STAMP)
