@@ -45,27 +45,29 @@ def _spread(values: list[float], unit: str, digits: int = 1) -> str:
 
 def stepping(scenario: Scenario, model: object, duration_s: float | None) -> dict[str, float]:
     """Wall times of one run's phases, s: the simulation's setup (wind field, modes,
-    tables), the initial state, the solver's steps and the IMU samples; and the counts."""
+    tables), the initial state, the solver's blocks of steps (``CoupledSolver.advance``,
+    tabulation and cable updates included) and the IMU samples formed from them; and the
+    counts."""
     start = time.perf_counter()
     sim = CrossingSimulation(scenario, model=model, duration_s=duration_s)  # type: ignore[arg-type]
     setup = time.perf_counter() - start
     start = time.perf_counter()
     sim.initialise()
     initial = time.perf_counter() - start
-    inner = sim.solver.step
+    inner = sim.solver.advance
     spent = [0.0, 0.0]  # solver time, vehicle solves
 
-    def timed() -> object:
+    def timed(*args: object, **kwargs: object) -> object:
         t0 = time.perf_counter()
-        report = inner()
+        report = inner(*args, **kwargs)  # type: ignore[arg-type]
         spent[0] += time.perf_counter() - t0
-        spent[1] += report.iterations
+        spent[1] += float(report.iterations.sum())
         return report
 
-    sim.solver.step = timed  # type: ignore[method-assign]
+    sim.solver.advance = timed  # type: ignore[method-assign]
     start = time.perf_counter()
-    for _ in range(sim.n_steps):
-        sim.step()
+    while not sim.done:
+        sim.advance()
     total = time.perf_counter() - start
     solver_s, solves = spent
     sample_s = total - solver_s
@@ -98,8 +100,9 @@ def _parts(runs: list[dict[str, float]]) -> str:
     solver = [1e6 * r["solver"] / steps for r in runs]
     sample = [1e6 * r["sample"] / steps for r in runs]
     return (
-        f"  per step: coupled step {_spread(solver, 'us', 0)} (tabulation of the time-only "
-        f"inputs per block included), IMU sample {_spread(sample, 'us', 0)}"
+        f"  per step: coupled steps {_spread(solver, 'us', 0)} (the blocks' tabulation of the "
+        f"time-only inputs and the cable updates included), IMU samples "
+        f"{_spread(sample, 'us', 0)}"
     )
 
 

@@ -726,8 +726,12 @@ class CrossingSimulation:
         bounce, bounce_rate = q[:, self._bounce], v[:, self._bounce]
         lane = np.array([p.lane_offset_m for p in current])
         anemometer = np.full((count, 3), np.nan)
-        if self.anemometer is not None:
-            at = np.flatnonzero(steps % self.anemometer_every == 0)
+        at = (
+            np.flatnonzero(steps % self.anemometer_every == 0)
+            if self.anemometer is not None
+            else np.zeros(0, dtype=np.intp)
+        )
+        if self.anemometer is not None and at.size:
             wind = (
                 np.zeros((at.size, 3))
                 if self._car_field is None

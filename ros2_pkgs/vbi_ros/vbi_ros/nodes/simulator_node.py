@@ -382,12 +382,12 @@ class SimulatorNode(Node):
     def _step_until(self, deadline: float) -> None:
         """Step until the wall-clock ``deadline`` (s), the pace, the wind or the end stops it.
 
-        As fast as possible, the solver takes a block of steps per call
-        (``CrossingSimulation.advance``, the same samples as step by step), up to the next
-        sample that carries markers or diagnostics (they report the state at it), and the
-        samples of up to :data:`_BURST` IMU instants are published together (the same
-        messages in the same order, a few ms of wall time later), so that the subscribers
-        take them in one wake-up instead of one each. Paced, it takes one step at a time.
+        The solver takes a block of steps per call (``CrossingSimulation.advance``, the same
+        samples as step by step), up to the next sample that carries markers or diagnostics
+        (they report the state at it) and, paced, up to the simulated time the pace asks for.
+        As fast as possible, the samples of up to :data:`_BURST` IMU instants are published
+        together (the same messages in the same order, a few ms of wall time later), so that
+        the subscribers take them in one wake-up instead of one each.
         """
         burst = _BURST if self.real_time_factor == 0.0 else 1
         diagnostics_every = max(1, round(self.scenario.imu.rate_hz))
@@ -403,7 +403,9 @@ class SimulatorNode(Node):
             if self._waiting_since is not None:
                 self.wind_wait_s += time.monotonic() - self._waiting_since
                 self._waiting_since = None
-            steps = 1 if self.real_time_factor > 0.0 else self._steps_to_report(diagnostics_every)
+            steps = self._steps_to_report(diagnostics_every)
+            if self.real_time_factor > 0.0:
+                steps = min(steps, self._steps_to_pace())
             try:
                 block = self.sim.advance(steps)
             except SimCoreError as exc:
@@ -420,6 +422,13 @@ class SimulatorNode(Node):
                 # simulation's state at that sample (the block's last).
                 if len(self._pending) >= burst or k % diagnostics_every == 0:
                     self._publish_pending()
+
+    def _steps_to_pace(self) -> int:
+        """Solver steps (at least one) to the simulated time the pace asks for now."""
+        assert self._pace_origin is not None
+        wall0, sim0 = self._pace_origin
+        target = sim0 + (time.monotonic() - wall0) * self.real_time_factor
+        return max(1, math.ceil((target - self.sim.t_s) / self.sim.dt_s - 1e-9))
 
     def _steps_to_report(self, diagnostics_every: int) -> int:
         """Solver steps to the next IMU sample that carries markers or diagnostics (sample k
