@@ -244,7 +244,6 @@ class CoupledSolver:
             else self.table.index
         )
         self._rows: ContactRows | None = None  # set by initialise (it reads the t = 0 wind)
-        self.last_forces = np.zeros(self._components.size)
         self._next_cable_update_s = config.cable_update_interval_s
         self._has_cables = getattr(bridge.model, "n_cables", 0) > 0
 
@@ -439,7 +438,6 @@ class CoupledSolver:
             previous = flat
             if scale == 0.0 or change <= self.config.coupling_tolerance * scale:
                 break
-        self.last_forces = previous
 
     # -- stepping --------------------------------------------------------------------------
     def _bind_states(self) -> None:
@@ -594,7 +592,6 @@ class CoupledSolver:
                 self.table.n,
                 dense=False,
             )
-        self.last_forces = self._forces.copy()
         self.step_index = k + done
         self.t_s = self.step_index * dt
         if self._cable_update_due(self.t_s):
