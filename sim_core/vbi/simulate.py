@@ -349,11 +349,12 @@ class SampleBlock:
 
 
 class CrossingSimulation:
-    """One crossing of the scenario's test car, advanced step by step.
+    """One crossing of the scenario's test car, advanced a block of steps at a time
+    (:meth:`advance`; :meth:`step` is a block of one).
 
     Used by :func:`run_crossing` (offline) and by the ROS simulator node, so that both
-    produce the same samples bit for bit: the same solver steps, and the IMU noise drawn
-    sample by sample in the same order.
+    produce the same samples bit for bit: the same solver steps in any blocks, and the IMU
+    noise drawn sample by sample in the same order.
 
     Args:
         scenario: a :class:`sim_core.scenario.Scenario`.
