@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import special
 
+from sim_core.kernels import road as road_kernels
 from sim_core.road.config import RoadConfig
 from sim_core.road.errors import RoadError
 
@@ -147,11 +148,16 @@ class RoadProfile:
                 f"outside its extent [{lo:.3f}, {hi:.3f}] m"
             )
         step = (hi - lo) / (self.x_m.size - 1)
-        position = np.clip((x - lo) / step, 0.0, self.x_m.size - 1.0)
-        index = np.minimum(position.astype(np.intp), self.x_m.size - 2)
-        frac = position - index
-        elev = (
-            self.elevation_m[side, index] * (1.0 - frac) + self.elevation_m[side, index + 1] * frac
+        elev = np.empty(x.shape)
+        slope = np.empty(x.shape)
+        road_kernels.track_lerp(
+            float(lo),
+            float(step),
+            self.elevation_m,
+            self.slope,
+            np.ascontiguousarray(x, dtype=np.float64).ravel(),
+            np.ascontiguousarray(side, dtype=np.intp).ravel(),
+            elev.reshape(-1),
+            slope.reshape(-1),
         )
-        slope = self.slope[side, index] * (1.0 - frac) + self.slope[side, index + 1] * frac
         return elev, slope

@@ -104,6 +104,26 @@ def test_same_seed_same_profile_and_sampling() -> None:
         a.sample(np.array([LENGTH_M + 1.0]), np.array([0]))
 
 
+def test_sample_is_numpy_interp_on_each_track_and_keeps_the_shape() -> None:
+    """The compiled lookup (sim_core.kernels.road) against numpy.interp of each track's
+    table, at grid points, ends and inside cells, for points of any shape."""
+    a = _profile(RoadConfig(), 3)
+    rng = np.random.default_rng(2)
+    x = np.concatenate([a.x_m[[0, 1, 57, -1]], rng.uniform(a.x_m[0], a.x_m[-1], 44)])
+    x = x.reshape(4, 3, 4)
+    side = rng.integers(0, 2, x.shape)
+    h, slope = a.sample(x, side)
+    assert h.shape == slope.shape == x.shape
+    for track in (0, 1):
+        mine = side == track
+        expected_h = np.interp(x[mine], a.x_m, a.elevation_m[track])
+        expected_slope = np.interp(x[mine], a.x_m, a.slope[track])
+        np.testing.assert_allclose(h[mine], expected_h, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(slope[mine], expected_slope, rtol=0, atol=1e-13)
+    h_one, _ = a.sample(x[0, 0, 0], side[0, 0, 0])
+    assert h_one.shape == () and h_one == h[0, 0, 0]
+
+
 def test_smooth_and_presets_and_config_errors() -> None:
     smooth = _profile(RoadConfig(enabled=False))
     h, slope = smooth.sample(np.array([3.0]), np.array([1]))
