@@ -7,9 +7,10 @@ Modules:
     wind: quasi-steady buffeting forces on the deck nodes.
     field: bilinear sampling of a gust field on its (time, station) grid.
     imu: the IMU's readings from the mount's kinematics.
+    road: linear interpolation of a road profile's wheel tracks.
 
 Each equation has one implementation, here; the Python classes (``BridgeSubsystem``,
-``VehicleGroup``, ``CoupledSolver``, ``ImuModel``, ``SampledWindField``) hold the arrays
+``VehicleGroup``, ``CoupledSolver``, ``ImuModel``, ``SampledWindField``, ``RoadProfile``) hold the arrays
 and call these. The cache folder and the first-run message are described in
 :mod:`sim_core.kernels._jit`.
 """
