@@ -10,8 +10,8 @@ Modules:
     road: linear interpolation of a road profile's wheel tracks.
 
 Each equation has one implementation, here; the Python classes (``BridgeSubsystem``,
-``VehicleGroup``, ``CoupledSolver``, ``ImuModel``, ``SampledWindField``, ``RoadProfile``) hold the arrays
-and call these. The cache folder and the first-run message are described in
+``VehicleGroup``, ``CoupledSolver``, ``ImuModel``, ``SampledWindField``, ``RoadProfile``)
+hold the arrays and call these. The cache folder and the first-run message are described in
 :mod:`sim_core.kernels._jit`.
 """
 
