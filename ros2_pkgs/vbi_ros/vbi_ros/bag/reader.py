@@ -208,9 +208,14 @@ def find_files(path: Path) -> BagFiles:
     raise BagError(f"{path}: not a bag (no {METADATA_FILE}, no .mcap or .db3 file)")
 
 
+def _safe_yaml(text: str) -> Any:
+    """``yaml.safe_load`` with libyaml's parser when PyYAML has it (ten times faster)."""
+    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+
+
 def _metadata(path: Path) -> dict[str, Any]:
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = _safe_yaml(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise BagError(f"{path}: unreadable metadata ({first})") from None
@@ -291,8 +296,20 @@ class _McapFile:
     def _check_chunks(self, indexes: list[ChunkIndex]) -> None:
         """Read every chunk once, checked (decompression and CRC): the exact count and first
         and last log time per topic come from the chunks that pass. With a damaged chunk the
-        messages of the others are kept in memory, in log-time order (as a salvage)."""
-        kept: list[RawMessage] = []
+        messages of the others are read again and kept in memory, in log-time order (as a
+        salvage)."""
+        self._read_chunks(indexes, None)
+        if self.damaged:
+            kept: list[RawMessage] = []
+            self.damaged = []
+            for topic in self.topics.values():
+                topic.count, topic.first_ns, topic.last_ns = 0, None, None
+            self._read_chunks(indexes, kept)
+            kept.sort(key=lambda m: m.log_time_ns)
+            self._salvaged = kept
+
+    def _read_chunks(self, indexes: list[ChunkIndex], kept: list[RawMessage] | None) -> None:
+        """:meth:`_check_chunks`' pass over the chunks; with ``kept``, the messages too."""
         try:
             with self.file_path.open("rb") as stream:
                 for index in indexes:
@@ -322,21 +339,19 @@ class _McapFile:
                             self._count(record, kept)
         except OSError as exc:
             raise BagError(f"{self.file_path}: cannot read ({exc.strerror})") from None
-        if self.damaged:
-            kept.sort(key=lambda m: m.log_time_ns)
-            self._salvaged = kept
 
-    def _count(self, record: Message, kept: list[RawMessage]) -> None:
+    def _count(self, record: Message, kept: list[RawMessage] | None) -> None:
         topic = self.topics[self._channels[record.channel_id].topic]
         _add_time(topic, record.log_time)
-        kept.append(RawMessage(topic.name, record.log_time, bytes(record.data)))
+        if kept is not None:
+            kept.append(RawMessage(topic.name, record.log_time, bytes(record.data)))
 
     @staticmethod
     def _metadata_record(records: Iterable[Metadata]) -> dict[str, Any]:
         for record in records:
             if record.name == "rosbag2" and "serialized_metadata" in record.metadata:
                 try:
-                    data = yaml.safe_load(record.metadata["serialized_metadata"])
+                    data = _safe_yaml(record.metadata["serialized_metadata"])
                 except yaml.YAMLError:
                     return {}
                 return data if isinstance(data, dict) else {}
