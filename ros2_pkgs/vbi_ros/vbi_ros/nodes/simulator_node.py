@@ -416,7 +416,8 @@ class SimulatorNode(Node):
             for i in range(block.t_s.size):
                 self._pending.append(block.sample(i))
                 k = self.samples_published + len(self._pending) - 1
-                if k % self.markers_every == 0:  # the block's last sample: the state is its
+                # A block ends at a sample with markers, so the solver's state is this one's.
+                if k % self.markers_every == 0:
                     self._deflections[k] = self._deck_displacement()
                 # A sample that carries /diagnostics goes out at once: they report the
                 # simulation's state at that sample (the block's last).
