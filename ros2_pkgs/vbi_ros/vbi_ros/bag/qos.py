@@ -109,15 +109,20 @@ def dump(profiles: Sequence[QosProfile]) -> str:
     return yaml.safe_dump([p.to_v9() for p in profiles], sort_keys=False).strip()
 
 
+def safe_yaml_load(text: str) -> Any:
+    """``yaml.safe_load`` with libyaml's loader when PyYAML has it: the same safe schema, ten
+    times faster (every channel of a bag carries a QoS list, and `vbi info` reads them all and
+    the metadata)."""
+    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+
+
 def parse(value: Any, where: str = "offered_qos_profiles") -> list[QosProfile]:
     """Profiles from a YAML string or an already parsed list ('' or None: none)."""
     if value in (None, ""):
         return []
     if isinstance(value, str):
         try:
-            # libyaml's loader when present: the same safe schema, ten times faster (every
-            # channel of a bag carries such a list, and `vbi info` reads them all).
-            value = yaml.load(value, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+            value = safe_yaml_load(value)
         except yaml.YAMLError as exc:
             raise BagError(f"{where}: not YAML ({str(exc).splitlines()[0]})") from None
     if value is None:

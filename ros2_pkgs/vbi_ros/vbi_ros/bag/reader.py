@@ -208,14 +208,9 @@ def find_files(path: Path) -> BagFiles:
     raise BagError(f"{path}: not a bag (no {METADATA_FILE}, no .mcap or .db3 file)")
 
 
-def _safe_yaml(text: str) -> Any:
-    """``yaml.safe_load`` with libyaml's parser when PyYAML has it (ten times faster)."""
-    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-
-
 def _metadata(path: Path) -> dict[str, Any]:
     try:
-        data = _safe_yaml(path.read_text(encoding="utf-8"))
+        data = bag_qos.safe_yaml_load(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise BagError(f"{path}: unreadable metadata ({first})") from None
@@ -298,18 +293,40 @@ class _McapFile:
         and last log time per topic come from the chunks that pass. With a damaged chunk the
         messages of the others are read again and kept in memory, in log-time order (as a
         salvage)."""
-        self._read_chunks(indexes, None)
+        for index, records in self._chunk_messages(indexes):
+            if isinstance(records, Exception):
+                topics = [
+                    self._channels[cid].topic
+                    for cid in index.message_index_offsets
+                    if cid in self._channels
+                ]
+                self.damaged.append(
+                    DamagedChunk(
+                        index.chunk_start_offset,
+                        index.message_start_time,
+                        index.message_end_time,
+                        sorted(set(topics)),
+                        _reason(records),
+                    )
+                )
+                continue
+            for record in records:
+                self._count(record, None)
         if self.damaged:
-            kept: list[RawMessage] = []
-            self.damaged = []
-            for topic in self.topics.values():
-                topic.count, topic.first_ns, topic.last_ns = 0, None, None
-            self._read_chunks(indexes, kept)
+            kept = [
+                self._raw(record)
+                for _, records in self._chunk_messages(indexes)
+                if not isinstance(records, Exception)
+                for record in records
+            ]
             kept.sort(key=lambda m: m.log_time_ns)
             self._salvaged = kept
 
-    def _read_chunks(self, indexes: list[ChunkIndex], kept: list[RawMessage] | None) -> None:
-        """:meth:`_check_chunks`' pass over the chunks; with ``kept``, the messages too."""
+    def _chunk_messages(
+        self, indexes: list[ChunkIndex]
+    ) -> Iterator[tuple[ChunkIndex, list[Message] | Exception]]:
+        """Each chunk's messages on the bag's channels, or the error that its decompression
+        or CRC check raised."""
         try:
             with self.file_path.open("rb") as stream:
                 for index in indexes:
@@ -319,39 +336,36 @@ class _McapFile:
                             Chunk.read(ReadDataStream(stream)), validate_crc=True
                         )
                     except _DAMAGE as exc:
-                        topics = [
-                            self._channels[cid].topic
-                            for cid in index.message_index_offsets
-                            if cid in self._channels
-                        ]
-                        self.damaged.append(
-                            DamagedChunk(
-                                index.chunk_start_offset,
-                                index.message_start_time,
-                                index.message_end_time,
-                                sorted(set(topics)),
-                                _reason(exc),
-                            )
-                        )
+                        yield index, exc
                         continue
-                    for record in records:
-                        if isinstance(record, Message) and record.channel_id in self._channels:
-                            self._count(record, kept)
+                    yield (
+                        index,
+                        [
+                            r
+                            for r in records
+                            if isinstance(r, Message) and r.channel_id in self._channels
+                        ],
+                    )
         except OSError as exc:
             raise BagError(f"{self.file_path}: cannot read ({exc.strerror})") from None
 
+    def _raw(self, record: Message) -> RawMessage:
+        return RawMessage(
+            self._channels[record.channel_id].topic, record.log_time, bytes(record.data)
+        )
+
     def _count(self, record: Message, kept: list[RawMessage] | None) -> None:
-        topic = self.topics[self._channels[record.channel_id].topic]
-        _add_time(topic, record.log_time)
+        """Count a message on its topic; with ``kept``, keep it there too."""
+        _add_time(self.topics[self._channels[record.channel_id].topic], record.log_time)
         if kept is not None:
-            kept.append(RawMessage(topic.name, record.log_time, bytes(record.data)))
+            kept.append(self._raw(record))
 
     @staticmethod
     def _metadata_record(records: Iterable[Metadata]) -> dict[str, Any]:
         for record in records:
             if record.name == "rosbag2" and "serialized_metadata" in record.metadata:
                 try:
-                    data = _safe_yaml(record.metadata["serialized_metadata"])
+                    data = bag_qos.safe_yaml_load(record.metadata["serialized_metadata"])
                 except yaml.YAMLError:
                     return {}
                 return data if isinstance(data, dict) else {}
