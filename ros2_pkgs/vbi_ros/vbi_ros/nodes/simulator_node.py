@@ -426,10 +426,7 @@ class SimulatorNode(Node):
 
     def _steps_to_pace(self) -> int:
         """Solver steps (at least one) to the simulated time the pace asks for now."""
-        assert self._pace_origin is not None
-        wall0, sim0 = self._pace_origin
-        target = sim0 + (time.monotonic() - wall0) * self.real_time_factor
-        return max(1, math.ceil((target - self.sim.t_s) / self.sim.dt_s - 1e-9))
+        return max(1, math.ceil((self._pace_target_s() - self.sim.t_s) / self.sim.dt_s - 1e-9))
 
     def _steps_to_report(self, diagnostics_every: int) -> int:
         """Solver steps to the next IMU sample that carries markers or diagnostics (sample k
@@ -504,11 +501,14 @@ class SimulatorNode(Node):
         stream = self.stream
         return stream is None or stream.last_index >= 1
 
-    def _ahead_of_pace(self) -> bool:
+    def _pace_target_s(self) -> float:
+        """The simulated time the pace asks for now, s."""
         assert self._pace_origin is not None
         wall0, sim0 = self._pace_origin
-        target = sim0 + (time.monotonic() - wall0) * self.real_time_factor
-        return self.sim.t_s >= target
+        return sim0 + (time.monotonic() - wall0) * self.real_time_factor
+
+    def _ahead_of_pace(self) -> bool:
+        return self.sim.t_s >= self._pace_target_s()
 
     def _wait_for_wind(self) -> None:
         now = time.monotonic()
