@@ -31,20 +31,28 @@ def bracket(grid: Any, value: float) -> tuple[int, float]:
     return index, (clipped - grid[index]) / (grid[index + 1] - grid[index])
 
 
+@helper
+def corner_weights(a: float, b: float) -> tuple[float, float, float, float]:
+    """The weights of F[i, j], F[i, j + 1], F[i + 1, j], F[i + 1, j + 1] (module docstring)."""
+    return (1.0 - a) * (1.0 - b), (1.0 - a) * b, a * (1.0 - b), a * b
+
+
+@helper
+def blend(f: Any, i: int, j: int, w: tuple[float, float, float, float]) -> float:
+    """The weighted sum of the cell's corners of f (T, X), in the module docstring's order."""
+    left = w[0] * f[i, j] + w[1] * f[i, j + 1]
+    return left + w[2] * f[i + 1, j] + w[3] * f[i + 1, j + 1]  # type: ignore[no-any-return]
+
+
 @kernel
 def bilinear(t_grid: Any, x_grid: Any, stack: Any, t: Any, x: Any, out: Any) -> None:
     """``out[c, p]`` (C, P): component c of ``stack`` (C, T, X) at the points (t[p], x[p])."""
     for p in range(t.size):
         i, a = bracket(t_grid, t[p])
         j, b = bracket(x_grid, x[p])
-        w00 = (1.0 - a) * (1.0 - b)
-        w01 = (1.0 - a) * b
-        w10 = a * (1.0 - b)
-        w11 = a * b
+        w = corner_weights(a, b)
         for c in range(stack.shape[0]):
-            f = stack[c]
-            left = w00 * f[i, j] + w01 * f[i, j + 1]
-            out[c, p] = left + w10 * f[i + 1, j] + w11 * f[i + 1, j + 1]
+            out[c, p] = blend(stack[c], i, j, w)
 
 
 @kernel
@@ -67,12 +75,6 @@ def bilinear_grid(
         a = row_weight[q]
         for p in range(x.size):
             j = columns[p]
-            b = column_weight[p]
-            w00 = (1.0 - a) * (1.0 - b)
-            w01 = (1.0 - a) * b
-            w10 = a * (1.0 - b)
-            w11 = a * b
+            w = corner_weights(a, column_weight[p])
             for k in range(components.size):
-                f = stack[components[k]]
-                left = w00 * f[i, j] + w01 * f[i, j + 1]
-                out[k, q, p] = left + w10 * f[i + 1, j] + w11 * f[i + 1, j + 1]
+                out[k, q, p] = blend(stack[components[k]], i, j, w)
