@@ -156,26 +156,11 @@ def interpolate_rows(table: Any, row: Any, s: Any, on: Any, sign: Any, out: Any)
 
 
 @helper
-def gather(is_dense: bool, index: Any, value: Any, on: Any, u: Any, out: Any) -> None:
-    """``out = G u`` (P,) for the rows ``(index, value)``, zero where ``on`` is false (the
-    rows are zero off the deck)."""
-    for p in range(out.size):
-        if not on[p]:
-            out[p] = 0.0
-        elif is_dense:
-            out[p] = dot(value[p], u)
-        else:
-            acc = 0.0
-            for k in range(value.shape[1]):
-                acc += value[p, k] * u[index[p, k]]
-            out[p] = acc
-
-
-@helper
 def gather_some(
     is_dense: bool, index: Any, value: Any, on: Any, u: Any, which: Any, out: Any
 ) -> None:
-    """``out[i] = (G u)[which[i]]`` (C,): :func:`gather`'s rows ``which`` only."""
+    """``out[i] = (G u)[which[i]]`` (C,) for the rows ``(index, value)``, zero where ``on``
+    is false (the rows are zero off the deck)."""
     for i in range(which.size):
         p = which[i]
         if not on[p]:
@@ -187,6 +172,12 @@ def gather_some(
             for k in range(value.shape[1]):
                 acc += value[p, k] * u[index[p, k]]
             out[i] = acc
+
+
+@helper
+def gather(is_dense: bool, index: Any, value: Any, on: Any, u: Any, out: Any) -> None:
+    """``out = G u`` (P,): :func:`gather_some` of every row."""
+    gather_some(is_dense, index, value, on, u, np.arange(out.size), out)
 
 
 @kernel
