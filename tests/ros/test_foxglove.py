@@ -123,6 +123,18 @@ def served_port(process: Watched) -> int:
     return int(match.group(1))
 
 
+def watch_served(
+    process: Watched, wanted: dict[str, str]
+) -> tuple[dict[str, Any], dict[str, list]]:
+    """:func:`watch` the server that ``process`` logs; a failure quotes the process's last
+    lines (why the server went away)."""
+    try:
+        return asyncio.run(watch(served_port(process), wanted))
+    except AssertionError as exc:
+        tail = "\n".join(process.lines[-40:])
+        raise AssertionError(f"{exc}\nthe served process's last lines:\n{tail}") from None
+
+
 def check_served(channels: dict[str, Any], received: dict[str, list]) -> None:
     """The channels are advertised with their full ros2msg schemas and CDR, and what came
     decodes to the graph's IMU, car frames and bridge markers."""
@@ -206,9 +218,7 @@ def test_the_live_graph_is_served_to_foxglove(
             "60",
         ]
     )
-    channels, received = asyncio.run(
-        watch(served_port(launch), {**WANTED, names.TF_STATIC: STATIC_TYPE})
-    )
+    channels, received = watch_served(launch, {**WANTED, names.TF_STATIC: STATIC_TYPE})
     check_served(channels, received)
     # The static frames, latched in the live graph: the client, which subscribed after the
     # simulator published them, gets them at the sensor model's mounts.
@@ -233,7 +243,7 @@ def test_a_replay_is_served_to_foxglove(spawn: Callable[[list[str]], Watched]) -
         ["-m", "vbi_ros.cli.main", "play", str(SAMPLE), "--foxglove-port", "0", "--rate", "2"]
     )
     wanted = {**WANTED, names.TF_STATIC: STATIC_TYPE}
-    channels, received = asyncio.run(watch(served_port(player), wanted))
+    channels, received = watch_served(player, wanted)
     assert player.stop() == 0
     assert "Traceback" not in "\n".join(player.lines)
     check_served(channels, received)
