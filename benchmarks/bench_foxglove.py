@@ -199,6 +199,13 @@ def _slow_viewer(port: int, stop: threading.Event, counts: dict[str, int]) -> No
                     advertised.update({c["id"]: c["topic"] for c in data["channels"]})
                     if subscribed:
                         await subscribe()
+                refused = re.fullmatch(r"Unknown channel ID: (\d+)", data.get("message", ""))
+                if data["op"] == "status" and refused is not None:
+                    # foxglove-sdk can refuse a subscription sent at once after the
+                    # advertisement (see tests/ros/test_foxglove.py's watch): send it again.
+                    subscribed.discard(int(refused.group(1)))
+                    await asyncio.sleep(0.05)
+                    await subscribe()
                 continue
             counts["messages"] = counts.get("messages", 0) + 1
             await asyncio.sleep(0.05)

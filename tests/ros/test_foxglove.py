@@ -47,6 +47,10 @@ WANTED = {
 }
 STATIC_TYPE = "tf2_msgs/msg/TFMessage"
 IMU_MESSAGES = 100
+#: The server's status when a subscription names a channel it has not (yet) advertised.
+UNKNOWN_CHANNEL = re.compile(r"Unknown channel ID: (\d+)")
+#: Most status messages a watch takes before it fails (each refusal is one).
+MAX_STATUSES = 20
 #: The committed sample bag (``make bag``), for a replay.
 SAMPLE = REPO / "bags" / "kph_72kmh_crosswind"
 
@@ -57,7 +61,12 @@ async def watch(
     """Connect, wait for the ``wanted`` channels, subscribe to them, and decode messages until
     there are IMU_MESSAGES IMU messages and at least one of each other topic.
 
-    Returns the advertised channels by topic and the decoded messages by topic.
+    A subscription answered by the status "Unknown channel ID: N" is sent again: foxglove-sdk
+    (0.30, and its main branch in August 2026: ``ConnectedClient::advertise_channels``) queues
+    the advertisement before it records the channel as advertised to the client, so a client
+    that subscribes at once can be refused while the server's thread is descheduled between
+    the two (seen twice in CI under load). Returns the advertised channels by topic and the
+    decoded messages by topic.
     """
     from tornado.websocket import websocket_connect
 
@@ -67,6 +76,9 @@ async def watch(
     decoders: dict[int, tuple[str, Callable[[bytes], Any]]] = {}
     received: dict[str, list] = {topic: [] for topic in wanted}
     factory = DecoderFactory()
+    #: Each subscription's request by channel id, to send again if refused as unknown.
+    requests: dict[int, str] = {}
+    statuses: list[str] = []
 
     def done() -> bool:
         counts = {topic: len(msgs) for topic, msgs in received.items()}
@@ -76,7 +88,9 @@ async def watch(
         async with asyncio.timeout(timeout_s):
             while not done():
                 frame = await ws.read_message()
-                assert frame is not None, "the server closed the connection"
+                assert frame is not None, (
+                    f"the server closed the connection; its status messages: {statuses}"
+                )
                 if isinstance(frame, bytes):
                     assert frame[0] == MESSAGE_DATA
                     subscription, _log_time = struct.unpack_from("<IQ", frame, 1)
@@ -84,6 +98,14 @@ async def watch(
                     received[topic].append(decode(frame[13:]))
                     continue
                 data = json.loads(frame)
+                if data["op"] == "status":
+                    statuses.append(data["message"])
+                    refused = UNKNOWN_CHANNEL.fullmatch(data["message"])
+                    if refused is not None and int(refused.group(1)) in requests:
+                        assert len(statuses) <= MAX_STATUSES, statuses
+                        await asyncio.sleep(0.05)
+                        await ws.write_message(requests[int(refused.group(1))])
+                    continue
                 if data["op"] != "advertise":
                     continue
                 for channel in data["channels"]:
@@ -100,14 +122,13 @@ async def watch(
                     decoder = factory.decoder_for(channel["encoding"], schema)
                     assert decoder is not None, channel["topic"]
                     decoders[sub_id] = (channel["topic"], decoder)
-                    await ws.write_message(
-                        json.dumps(
-                            {
-                                "op": "subscribe",
-                                "subscriptions": [{"id": sub_id, "channelId": channel["id"]}],
-                            }
-                        )
+                    requests[channel["id"]] = json.dumps(
+                        {
+                            "op": "subscribe",
+                            "subscriptions": [{"id": sub_id, "channelId": channel["id"]}],
+                        }
                     )
+                    await ws.write_message(requests[channel["id"]])
     finally:
         ws.close()
     return channels, received
