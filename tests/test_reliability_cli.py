@@ -13,16 +13,19 @@ import time
 import tracemalloc
 import uuid
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO, ClassVar, cast
 
 import numpy as np
 import pytest
+from mcap.reader import SeekingReader
+from mcap.stream_reader import StreamReader
 from mcap.writer import Writer
 from nav_msgs.msg import Odometry
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 from vbi_ros import conversions, names
 from vbi_ros.bag import BagReader, BagWriter
+from vbi_ros.bag import reader as reader_module
 from vbi_ros.cli.main import main
 
 from sim_core import scenario as scenario_module
@@ -374,16 +377,53 @@ def test_a_lane_off_the_deck_is_refused(
 
 
 def _cut_with_zero_tail(path: Path, zeros: int) -> Path:
-    """The bag's file without its summary, followed by ``zeros`` zero bytes (a lost tail)."""
+    """The bag's file cut at the end of a chunk near 70 % of it (its summary lost), followed
+    by ``zeros`` zero bytes (a lost tail): the zeros begin where a record would, as when the
+    last flush ended between records. The chunk is one whose last byte is not zero, so that
+    the reader cannot take it for part of the tail (and stop before the zeros)."""
     file = next(path.glob("*.mcap"))
     (path / "metadata.yaml").unlink()
     data = file.read_bytes()
-    file.write_bytes(data[: int(0.7 * len(data))] + bytes(zeros))
+    with file.open("rb") as stream:
+        chunks = SeekingReader(stream).get_summary().chunk_indexes  # type: ignore[union-attr]
+    ends = [c.chunk_start_offset + c.chunk_length for c in chunks[:-1]]
+    ends = [end for end in ends if data[end - 1] != 0]
+    assert ends, "no chunk of the bag ends in a byte other than zero"
+    cut = min(ends, key=lambda end: abs(end - 0.7 * len(data)))
+    file.write_bytes(data[:cut] + bytes(zeros))
     return path
 
 
-def test_a_zero_filled_tail_is_salvaged_at_once(tmp_path: Path) -> None:
-    """The mcap stream reader took each zero byte for a record (about 0.5 s per MB)."""
+class _CountingStreamReader(StreamReader):
+    """mcap's stream reader, counting the reads that it makes of its stream (in ``reads``)."""
+
+    reads: ClassVar[list[int]] = []
+
+    def __init__(self, stream: BinaryIO, *args: Any, **kwargs: Any) -> None:
+        type(self).reads.append(0)
+        super().__init__(cast(BinaryIO, _CountedReads(stream, type(self).reads)), *args, **kwargs)
+
+
+class _CountedReads:
+    """``stream``, each of its reads counted in the last item of ``reads``."""
+
+    def __init__(self, stream: BinaryIO, reads: list[int]) -> None:
+        self._stream, self._reads = stream, reads
+
+    def read(self, size: int = -1) -> bytes:
+        self._reads[-1] += 1
+        return self._stream.read(size)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+def test_a_zero_filled_tail_is_salvaged_at_once(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The mcap stream reader took each zero byte for a record of opcode 0 (nine bytes a
+    record, about 0.5 s per MB): the salvage of a bag with an 8 MB zero-filled tail makes as
+    many reads of the file as that of the same bag cut without one (counted, not timed)."""
     plain = tmp_path / "plain"
     write_drive_bag(plain)
     zeroed = tmp_path / "zeroed"
@@ -391,13 +431,14 @@ def test_a_zero_filled_tail_is_salvaged_at_once(tmp_path: Path) -> None:
     (zeroed / f"{plain.name}_0.mcap").rename(zeroed / f"{zeroed.name}_0.mcap")
     _cut_with_zero_tail(plain, 0)
     _cut_with_zero_tail(zeroed, 8 * 1024 * 1024)
-    start = time.perf_counter()
+    monkeypatch.setattr(reader_module, "StreamReader", _CountingStreamReader)
     reader = BagReader(zeroed)
-    elapsed = time.perf_counter() - start
     expected = BagReader(plain)
+    zeroed_reads, plain_reads = _CountingStreamReader.reads[-2:]
     assert reader.message_count == expected.message_count > 0
     assert [m.data for m in reader.messages()] == [m.data for m in expected.messages()]
-    assert elapsed < 2.0  # was about 4 s for these 8 MB
+    # Each zero byte read as a record would be some two million reads more.
+    assert 0 < zeroed_reads <= plain_reads + 10
 
 
 def test_the_cli_channel_choices_are_the_estimators() -> None:
