@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 35550000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 17781
+  message_count: 17782
   topics_with_message_count:
   - topic_metadata:
       name: /bridge/markers
@@ -228,6 +228,28 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
     message_count: 6114
   - topic_metadata:
+      name: /vehicle/markers
+      type: visualization_msgs/msg/MarkerArray
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
+    message_count: 1
+  - topic_metadata:
       name: /vehicle/odom
       type: nav_msgs/msg/Odometry
       serialization_format: cdr
@@ -325,6 +347,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 35550000000
-    message_count: 17781
+    message_count: 17782
   custom_data: {}
   ros_distro: jazzy

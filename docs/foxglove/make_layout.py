@@ -1,8 +1,9 @@
 """Write ``vbi_layout.json``, the Foxglove layout of the graph (``python make_layout.py``).
 
 Built with foxglove-sdk's own layout types (:mod:`foxglove.layouts`), so that the JSON is what
-Foxglove reads: the 3D scene (the bridge's markers, the car's frames from ``/tf``, its odometry
-pose, the wind cloud coloured by its lateral speed ``v``) in ``map`` following ``base_link``;
+Foxglove reads: the 3D scene (the bridge's markers, the car's box, its frames from ``/tf``, its
+odometry pose, the wind cloud coloured by its lateral speed ``v``) in ``map`` following
+``base_link``;
 the GNSS track on a map; the IMU's lateral and vertical specific force; the estimator's
 lateral spectrum (the latest message, against its bin index: a Spectrum has no frequency
 array to plot against); the identified peak frequencies against the model's lateral modes of
@@ -34,6 +35,7 @@ def scene() -> fl.ThreeDeePanel:
             ),
             topics={
                 "/bridge/markers": fl.BaseRendererRosMarkerTopicSettings(visible=True),
+                "/vehicle/markers": fl.BaseRendererRosMarkerTopicSettings(visible=True),
                 "/wind/field/cloud": fl.BaseRendererPointCloudTopicSettings(
                     visible=True,
                     point_size=6.0,

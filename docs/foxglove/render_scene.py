@@ -5,7 +5,8 @@
 Every message is decoded from the bag's MCAP schemas (``mcap_ros2``, as Foxglove decodes them).
 The 3D panel's scene at ``--at`` s of bag time: the last ``/bridge/markers`` (deck slab, pylon,
 stays, the deflected deck axis with its scale, the traffic boxes), the car placed by ``/tf``
-(``map`` -> ``odom`` -> ``base_link``) with its frame's axes and its ``/vehicle/odom`` trail, the
+(``map`` -> ``odom`` -> ``base_link``) with its frame's axes, its box of ``/vehicle/markers``
+(a square at this scale) and its ``/vehicle/odom`` trail, the
 last ``/wind/field/cloud`` coloured by its lateral speed ``v``; beside it the layout's plots:
 the IMU's lateral and vertical specific force, and the last lateral spectrum with the model's
 lateral modes of ``/bridge/modes``.
@@ -86,6 +87,11 @@ def draw_scene(ax: Any, data: dict[str, list[tuple[int, Any]]]) -> None:
         tip = origin + _rotate(base.rotation, axis)
         ax.plot(*np.column_stack([origin, tip]), color=color, linewidth=2.0)
     ax.text(*(origin + np.array([0.0, 0.0, 12.0])), "base_link", fontsize=8)
+    for _t, msg in data.get("/vehicle/markers", [])[-1:]:
+        (box,) = msg.markers  # in base_link, locked to it: placed by /tf
+        p = box.pose.position
+        centre = origin + _rotate(base.rotation, np.array([p.x, p.y, p.z]))
+        ax.scatter(*centre, marker="s", s=30, color="tab:green", label="test car (box)")
     ax.set_xlim(-60, 560)
     ax.set_ylim(-120, 120)
     ax.set_zlim(-60, 160)

@@ -357,6 +357,7 @@ def test_the_layout_is_make_layout_s_and_names_the_graph_s_topics() -> None:
             _field_type(types[topic], value[len(topic) + 1 :])
     assert set(named.values()) == {
         names.BRIDGE_MARKERS,
+        names.VEHICLE_MARKERS,
         names.WIND_FIELD_CLOUD,
         names.ODOMETRY,
         names.GNSS_FIX,

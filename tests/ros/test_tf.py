@@ -23,6 +23,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from vbi_ros import names
+from visualization_msgs.msg import Marker
 
 from sim_core import scenario as scenario_module
 from tests.conftest import REPO, run_to_end
@@ -117,7 +118,13 @@ def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
 
 
 def test_every_message_decodes_and_the_frames_topics_are_there(messages: Messages) -> None:
-    for topic in (names.TF, names.TF_STATIC, names.BRIDGE_MARKERS, names.VEHICLE_ANEMOMETER):
+    for topic in (
+        names.TF,
+        names.TF_STATIC,
+        names.BRIDGE_MARKERS,
+        names.VEHICLE_MARKERS,
+        names.VEHICLE_ANEMOMETER,
+    ):
         assert messages.get(topic), topic
     assert all(msg is not None for topic in messages.values() for _t, msg in topic)
 
@@ -205,6 +212,27 @@ def test_bridge_markers_draw_the_model(messages: Messages) -> None:
     assert by_ns["traffic"].points  # the traffic lane is full on the deck from the start
     # Published at 5 Hz of sim time (and once at start-up, before /clock).
     assert len(messages[names.BRIDGE_MARKERS]) >= DURATION_S * 5.0
+
+
+def test_the_car_is_a_box_on_its_axles_locked_to_base_link(messages: Messages) -> None:
+    """/vehicle/markers, published once: a box in ``base_link`` (the mass centre), locked to
+    that frame, that spans both axles and stands on the road."""
+    ((_t, msg),) = messages[names.VEHICLE_MARKERS]
+    (box,) = msg.markers
+    car = scenario_module.preset("kph").test_car
+    assert (box.ns, box.type, box.header.frame_id, box.frame_locked) == (
+        "test_car",
+        Marker.CUBE,
+        names.BASE_FRAME,
+        True,
+    )
+    rear_m = -car.front_axle_share * car.wheelbase_m
+    front_m = rear_m + car.wheelbase_m
+    x, z = box.pose.position.x, box.pose.position.z
+    assert x - 0.5 * box.scale.x < rear_m and x + 0.5 * box.scale.x > front_m
+    assert abs(box.pose.position.y) < 1e-12 and box.scale.y > car.track_width_m
+    assert z - 0.5 * box.scale.z == pytest.approx(-car.cg_height_m, abs=1e-12)
+    assert z + 0.5 * box.scale.z > 0.0  # above the mass centre
 
 
 def test_the_deflected_deck_and_the_traffic_are_the_solver_s_at_each_marker_stamp(

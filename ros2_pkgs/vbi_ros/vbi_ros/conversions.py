@@ -391,10 +391,21 @@ def _points(xyz: NDArray[np.float64]) -> list[Point]:
     return [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in np.reshape(xyz, (-1, 3))]
 
 
-def _marker(ns: str, kind: int, t_ns: int, color: ColorRGBA) -> Marker:
+def vehicle_box_m(
+    wheelbase_m: float, track_width_m: float, cg_height_m: float
+) -> tuple[float, float, float]:
+    """A vehicle's drawn box (length, width, height), m: the axles with 1 m overhangs, the
+    wheel tracks with 0.3 m each side, twice the mass centre's height plus 0.6 m (from the
+    road). A picture for viewers, not a body of the model (which has none)."""
+    return (wheelbase_m + 2.0, track_width_m + 0.6, 2.0 * cg_height_m + 0.6)
+
+
+def _marker(
+    ns: str, kind: int, t_ns: int, color: ColorRGBA, frame_id: str = names.MAP_FRAME
+) -> Marker:
     marker = Marker()
     marker.header.stamp = ns_to_time(t_ns)
-    marker.header.frame_id = names.MAP_FRAME
+    marker.header.frame_id = frame_id
     marker.ns = ns
     marker.id = 0
     marker.type = kind
@@ -455,6 +466,19 @@ def traffic_marker(scene: BridgeScene, centres_m: ArrayLike, t_ns: int) -> Marke
     boxes.scale.x, boxes.scale.y, boxes.scale.z = scene.vehicle_size_m
     boxes.points = _points(np.asarray(centres_m, dtype=float))
     return boxes
+
+
+def car_marker(
+    size_m: tuple[float, float, float], centre_m: tuple[float, float, float], t_ns: int = 0
+) -> Marker:
+    """The test car as a box of ``size_m`` (:func:`vehicle_box_m`) whose centre is at
+    ``centre_m`` in ``base_link`` (the mass centre, FLU), locked to that frame, so that a
+    viewer draws it wherever ``/tf`` puts the car (/vehicle/markers, published once)."""
+    box = _marker("test_car", Marker.CUBE, t_ns, _color(0.1, 0.8, 0.3), names.BASE_FRAME)
+    box.scale.x, box.scale.y, box.scale.z = size_m
+    box.pose.position.x, box.pose.position.y, box.pose.position.z = centre_m
+    box.frame_locked = True
+    return box
 
 
 def marker_array(markers: Sequence[Marker]) -> MarkerArray:

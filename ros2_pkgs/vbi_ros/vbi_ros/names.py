@@ -21,6 +21,8 @@ TF = "/tf"
 TF_STATIC = "/tf_static"
 # The bridge in 3D for viewers (visualization_msgs/MarkerArray, latched, map frame).
 BRIDGE_MARKERS = "/bridge/markers"
+# The test car drawn for viewers (visualization_msgs/MarkerArray, latched, base_link frame).
+VEHICLE_MARKERS = "/vehicle/markers"
 # The car's roof anemometer: relative air velocity, body axes (geometry_msgs/Vector3Stamped).
 VEHICLE_ANEMOMETER = "/vehicle/anemometer"
 

@@ -14,8 +14,9 @@ also at the last IMU instant, so that ``/tf`` spans every IMU stamp); at ``gnss_
 ``/vehicle/gnss/fix`` (WGS84 from :data:`sim_core.geodesy.KPH_DATUM`, with seeded white
 noise of ``gnss_sigma_m``); at the anemometer's instants ``/vehicle/anemometer``
 (Vector3Stamped, the air velocity relative to the head, FLU ``anemometer_link``); latched,
-``/bridge/modes`` (the model's modes, ground truth) and ``/tf_static`` (``base_link`` ->
-``imu_link``, ``gnss_link``, ``anemometer_link``: :func:`vbi_ros.bag.frames.sensor_transforms`);
+``/bridge/modes`` (the model's modes, ground truth), ``/tf_static`` (``base_link`` ->
+``imu_link``, ``gnss_link``, ``anemometer_link``: :func:`vbi_ros.bag.frames.sensor_transforms`)
+and ``/vehicle/markers`` (the test car as a box in ``base_link``, :func:`car_box`);
 latched, at ``markers_rate_hz`` of sim time, ``/bridge/markers`` (MarkerArray in ``map``: the
 deck slab, pylon and stays of the model, the deck axis displaced ``deflection_scale`` times
 from the solver's state at that instant, the traffic as boxes; each message holds the whole
@@ -55,6 +56,7 @@ from sim_core.fe import StructuralModel
 from sim_core.geodesy import KPH_DATUM, map_to_geodetic
 from sim_core.vbi.simulate import CrossingSimulation, VehicleSample
 from sim_core.vbi.wind_stream import WindStream
+from sim_core.vehicle.config import TestCarConfig
 from vbi_ros import conversions, names, qos
 from vbi_ros.bag.frames import sensor_transforms
 from vbi_ros.nodes.runner import NodeFailure, queued, run_node
@@ -105,12 +107,20 @@ def bridge_scene(sim: CrossingSimulation) -> conversions.BridgeScene:
         deck_depth_m=float(bridge.deck_depth_m),
         pylon_segments=coords[np.asarray(pylon, dtype=int).reshape(-1, 2)],
         stay_segments=coords[stays],
-        vehicle_size_m=(
-            float(traffic.wheelbase_m) + 2.0,
-            float(traffic.track_width_m) + 0.6,
-            2.0 * float(traffic.cg_height_m) + 0.6,
+        vehicle_size_m=conversions.vehicle_box_m(
+            float(traffic.wheelbase_m), float(traffic.track_width_m), float(traffic.cg_height_m)
         ),
     )
+
+
+def car_box(car: TestCarConfig) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """The test car's drawn box for /vehicle/markers: its size (:func:`vbi_ros.conversions.
+    vehicle_box_m`) and its centre in ``base_link`` (the mass centre): mid-way between the
+    axles (the rear one ``front_axle_share`` of the wheelbase behind the mass centre), its
+    bottom on the road."""
+    size = conversions.vehicle_box_m(car.wheelbase_m, car.track_width_m, car.cg_height_m)
+    rear_m = -car.front_axle_share * car.wheelbase_m
+    return size, (rear_m + 0.5 * car.wheelbase_m, 0.0, 0.5 * size[2] - car.cg_height_m)
 
 
 class SimulatorNode(Node):
@@ -285,6 +295,9 @@ class SimulatorNode(Node):
             Vector3Stamped, names.VEHICLE_ANEMOMETER, qos.SENSOR_PUBLISHER
         )
         self.markers_pub = self.create_publisher(MarkerArray, names.BRIDGE_MARKERS, qos.MARKERS)
+        self.car_markers_pub = self.create_publisher(
+            MarkerArray, names.VEHICLE_MARKERS, qos.LATCHED
+        )
         if self.stream is not None:
             self.wind_sub = self.create_subscription(
                 WindField, names.WIND_FIELD, self._on_wind, qos.WIND_FIELD
@@ -296,6 +309,10 @@ class SimulatorNode(Node):
         )
         self.tf_static_pub.publish(
             conversions.tf_static_message(sensor_transforms(self.scenario), 0)
+        )
+        size, centre = car_box(self.scenario.test_car)
+        self.car_markers_pub.publish(
+            conversions.marker_array([conversions.car_marker(size, centre)])
         )
         self.scene = bridge_scene(self.sim)
         self._structure = conversions.bridge_structure_markers(self.scene)
