@@ -139,14 +139,19 @@ def test_a_killed_recorder_leaves_a_bag_that_reindex_recovers(
 
 # A second IMU publisher with other QoS than the first's (transient local, depth 7: still
 # matched by the recorder's reliable, volatile subscription), started once the recorder has
-# registered the topic; it publishes LATE_STEPS samples, then idles until SIGINT.
+# registered the topic and once the recorder has seen it (the file argv[1] exists); it
+# publishes LATE_STEPS samples, then idles until SIGINT.
 LATE_STEPS = 200
 LATE_PUBLISHER = f"""
+import os
+import sys
 import time
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from vbi_ros import conversions, names
+
+LATE_STEPS = {LATE_STEPS}
 
 rclpy.init()
 node = rclpy.create_node("late_imu")
@@ -158,16 +163,18 @@ profile = QoSProfile(
 )
 pub = node.create_publisher(conversions.Imu, names.IMU, profile)
 try:
-    while pub.get_subscription_count() < 1:
+    # Matched by the recorder's reader, and the recorder has seen this writer (the go file):
+    # a volatile reader takes no sample sent before it matched the writer on its side.
+    while pub.get_subscription_count() < 1 or not os.path.exists(sys.argv[1]):
         rclpy.spin_once(node, timeout_sec=0.05)
-    for i in range({LATE_STEPS}):
+    for i in range(LATE_STEPS):
         msg = conversions.imu_message(
             i, (0.0, 0.0, 9.81), (0.0, 0.0, 0.0), accel_variance_m2ps4=1e-4,
             gyro_variance_r2ps2=1e-6,
         )
         pub.publish(msg)
         time.sleep(0.002)
-    print("published {LATE_STEPS}", flush=True)
+    print(f"published {{LATE_STEPS}}", flush=True)
     while rclpy.ok():
         rclpy.spin_once(node, timeout_sec=0.1)
 except (KeyboardInterrupt, ExternalShutdownException):
@@ -185,7 +192,12 @@ def test_a_late_publisher_with_other_qos_leaves_the_registered_qos_and_every_cou
     differed)."""
     bag = tmp_path / "late"
     recorder, first = record(spawn, bag)
-    late = spawn(["-c", LATE_PUBLISHER])
+    go = tmp_path / "go"
+    late = spawn(["-c", LATE_PUBLISHER, str(go)])
+    recorder.wait_for(
+        lambda line: f"{names.IMU} has 2 publishers" in line, "the recorder meet the late one"
+    )
+    go.touch()
     late.wait_for(lambda line: line == f"published {LATE_STEPS}", "the late publisher finish")
     recorder.wait_for(
         lambda line: counts_in(line).get(names.IMU) == STEPS + LATE_STEPS,
