@@ -65,7 +65,7 @@ async def watch(
     (0.30, and its main branch in August 2026: ``ConnectedClient::advertise_channels``) queues
     the advertisement before it records the channel as advertised to the client, so a client
     that subscribes at once can be refused while the server's thread is descheduled between
-    the two (seen twice in CI under load). Returns the advertised channels by topic and the
+    the two (seen in two full runs of the suite). Returns the advertised channels by topic and the
     decoded messages by topic.
     """
     from tornado.websocket import websocket_connect
