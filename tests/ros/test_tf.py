@@ -214,6 +214,21 @@ def test_bridge_markers_draw_the_model(messages: Messages) -> None:
     assert len(messages[names.BRIDGE_MARKERS]) >= DURATION_S * 5.0
 
 
+def test_base_link_is_the_mass_centre_above_the_road(messages: Messages) -> None:
+    """/vehicle/odom (and so base_link) is the mass centre: ``cg_height_m`` above the road's
+    design line (z = 0), give or take the bounce and the deck's deflection (a few cm over the
+    sample crossing), and its GNSS fix maps back to that height within the fix's noise."""
+    from sim_core.geodesy import KPH_DATUM, geodetic_to_map
+
+    car = scenario_module.preset("kph").test_car
+    z = np.array([m.pose.pose.position.z for _t, m in messages[names.ODOMETRY]])
+    assert np.all(np.abs(z - car.cg_height_m) < 0.2), (z.min(), z.max())
+    fixes = [m for _t, m in messages[names.GNSS_FIX]]
+    lla = np.array([[f.latitude, f.longitude, f.altitude] for f in fixes])
+    heights = geodetic_to_map(lla, KPH_DATUM)[:, 2]
+    assert abs(float(np.median(heights)) - car.cg_height_m) < 0.05
+
+
 def test_the_car_is_a_box_on_its_axles_locked_to_base_link(messages: Messages) -> None:
     """/vehicle/markers, published once: a box in ``base_link`` (the mass centre), locked to
     that frame, that spans both axles and stands on the road."""

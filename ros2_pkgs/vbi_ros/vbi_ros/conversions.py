@@ -126,6 +126,13 @@ def imu_arrays(msg: Imu) -> tuple[int, NDArray[np.float64], NDArray[np.float64]]
     )
 
 
+def mass_centre_in_map(position_m: ArrayLike, cg_height_m: float) -> NDArray[np.float64]:
+    """The car's mass centre in ``map`` (m) from the simulation's position (x, y, bounce from
+    the static state; ``sim_core.vbi.simulate.VehicleSample.position_m``): the bounce on top
+    of the static height ``cg_height_m`` above the road, whose design line is z = 0."""
+    return np.asarray(position_m, dtype=float) + np.array([0.0, 0.0, cg_height_m])
+
+
 def odometry_message(
     t_ns: int,
     position_m: ArrayLike,

@@ -164,8 +164,9 @@ def write_run_bag(result: Any, scenario: Any, path: str) -> None:
             ),
         )
         current = passes[int(result.pass_index[i])]
-        position = np.array(
-            [result.x_m[i], current.lane_offset_m, result.u_vehicle_m[i]], dtype=float
+        position = conversions.mass_centre_in_map(
+            (result.x_m[i], current.lane_offset_m, result.u_vehicle_m[i]),
+            scenario.test_car.cg_height_m,
         )
         if i % 4 == 0:
             odom = conversions.odometry_message(

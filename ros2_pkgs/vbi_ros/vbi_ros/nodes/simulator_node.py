@@ -8,7 +8,8 @@ of wall time, it stops with a message naming ``/wind/field`` and exit status 1.
 
 At every IMU instant it publishes ``/clock``, then ``/vehicle/imu/data_raw`` (Imu, REP 145:
 specific force with gravity, FLU ``imu_link``); every ``odometry_every``-th instant
-``/vehicle/odom`` (ground truth, ``map`` -> ``base_link``) and ``/tf`` (``map`` -> ``odom``,
+``/vehicle/odom`` (ground truth, ``map`` -> ``base_link``, the mass centre: its static
+height ``cg_height_m`` above the road plus the bounce) and ``/tf`` (``map`` -> ``odom``,
 the identity of a ground-truth simulator, and ``odom`` -> ``base_link``, the odometry's pose;
 also at the last IMU instant, so that ``/tf`` spans every IMU stamp); at ``gnss_rate_hz``
 ``/vehicle/gnss/fix`` (WGS84 from :data:`sim_core.geodesy.KPH_DATUM`, with seeded white
@@ -600,7 +601,7 @@ class SimulatorNode(Node):
         if k % self.gnss_every == 0:
             sigma = self.gnss_sigma_m
             noise = self.gnss_rng.normal(0.0, 1.0, 3) * np.array([sigma, sigma, 2.0 * sigma])
-            lla = map_to_geodetic(sample.position_m + noise, KPH_DATUM)
+            lla = map_to_geodetic(self._mass_centre(sample) + noise, KPH_DATUM)
             self.gnss_pub.publish(
                 conversions.navsatfix_message(
                     t_ns, lla, horizontal_sigma_m=sigma, vertical_sigma_m=2.0 * sigma
@@ -615,10 +616,15 @@ class SimulatorNode(Node):
         if k % max(1, round(rate)) == 0:
             self._publish_diagnostics(final=False)
 
+    def _mass_centre(self, sample: VehicleSample) -> NDArray[np.float64]:
+        return conversions.mass_centre_in_map(
+            sample.position_m, self.scenario.test_car.cg_height_m
+        )
+
     def _odometry(self, k: int, sample: VehicleSample) -> Odometry:
         return conversions.odometry_message(
             conversions.seconds_to_ns(sample.t_s),
-            sample.position_m,
+            self._mass_centre(sample),
             sample.velocity_body_mps,
             roll_rad=sample.roll_rad,
             pitch_rad=sample.pitch_rad,
