@@ -203,6 +203,7 @@ def average_psd(
     config: AveragingConfig | None = None,
     *,
     segment_start_s: Sequence[Sequence[float]] | None = None,
+    gates: Sequence[Sequence[ArrayLike | None]] | None = None,
 ) -> AveragedSpectrum:
     """Welch-average the PSD of every window of every segment of every pass.
 
@@ -213,6 +214,12 @@ def average_psd(
         config: window, overlap, padding and band; default :class:`AveragingConfig()`.
         segment_start_s: optional start time of each segment (same nesting as ``passes``),
             only used for ``window_start_s``.
+        gates: optional weights in [0, 1] of each segment's samples (same nesting; None for
+            a segment without one): the IMU's gaps gated out
+            (:func:`~sim_core.identify.gating.gap_gate`). Each window is then detrended by
+            a line fitted with the gate's weights, multiplied by the gate and the taper, and
+            its density scaled by its own ``sum (w g)^2``; a window with less than
+            :data:`MIN_GATED_POWER` of the taper's ``sum w^2`` left is dropped.
 
     Returns:
         The averaged spectrum on the common grid ``k fs / nfft``.
@@ -261,6 +268,33 @@ def average_psd(
             if not np.all(np.isfinite(x)):
                 raise SpectrumInputError(f"pass {p} segment {s} holds non-finite samples")
             if x.size < n_min:
+                continue
+            gate = None if gates is None or gates[p][s] is None else np.asarray(gates[p][s])
+            if gate is not None and gate.shape != x.shape:
+                raise SpectrumInputError(
+                    f"pass {p} segment {s}: gate {gate.shape} for samples {x.shape}"
+                )
+            if gate is not None and np.all(gate == 1.0):
+                gate = None
+            if gate is not None:
+                gated = _gated_windows(x, gate, n_win, hop, cfg, fs, nfft, one_sided, s2_full)
+                if gated is None:
+                    continue
+                offsets, power_density, amplitude, lengths = gated
+                psd_sum += power_density.sum(axis=0)
+                t0 = 0.0 if segment_start_s is None else float(segment_start_s[p][s])
+                for j, offset in enumerate(offsets):
+                    f_j, a_j = _window_peaks(
+                        Spectrum(freq, amplitude[j], fs / lengths), band, cfg.peak_count
+                    )
+                    peak_f.append(f_j)
+                    peak_a.append(a_j)
+                    pass_idx.append(p)
+                    seg_idx.append(s)
+                    starts_s.append(t0 + float(offset) / fs)
+                    used.append(int(lengths))
+                segments_used += 1
+                passes_used.add(p)
                 continue
             if x.size >= n_win:
                 offsets = np.arange(0, x.size - n_win + 1, hop)
@@ -322,6 +356,65 @@ def average_psd(
         window_peak_frequency_hz=np.vstack(peak_f),
         window_peak_amplitude=np.vstack(peak_a),
     )
+
+
+#: A gated window keeps at least this share of its taper's ``sum w^2`` (else it is dropped:
+#: mostly gap, its periodogram would rest on few samples).
+MIN_GATED_POWER = 0.5
+
+
+def _gated_windows(
+    x: NDArray[np.float64],
+    gate: NDArray[np.float64],
+    n_win: int,
+    hop: int,
+    cfg: AveragingConfig,
+    fs: float,
+    nfft: int,
+    one_sided: NDArray[np.float64],
+    s2_full: float,
+) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64], int] | None:
+    """The windows of one gated segment (see :func:`average_psd`'s ``gates``): their
+    offsets, densities (rows, bins), amplitude spectra (rows, bins) and length; None when
+    no window keeps :data:`MIN_GATED_POWER`."""
+    g = np.clip(np.asarray(gate, dtype=np.float64), 0.0, 1.0)
+    if x.size >= n_win:
+        offsets = np.arange(0, x.size - n_win + 1, hop)
+        frames = np.lib.stride_tricks.sliding_window_view(x, n_win)[offsets]
+        weights = np.lib.stride_tricks.sliding_window_view(g, n_win)[offsets]
+        w = _taper(cfg.window, n_win)
+        reference = s2_full
+    elif cfg.short_segment == "pad":
+        offsets = np.array([0])
+        frames, weights = x[None, :], g[None, :]
+        w = _taper(cfg.window, x.size)
+        reference = float(np.sum(w**2))
+    else:
+        return None
+    n = frames.shape[1]
+    if cfg.detrend:  # the line of each window fitted with the gate's weights
+        ramp = np.arange(n, dtype=np.float64) - 0.5 * (n - 1)
+        s0 = weights.sum(axis=1)
+        s_1 = weights @ ramp
+        s_2 = weights @ ramp**2
+        b0 = (weights * frames).sum(axis=1)
+        b1 = (weights * frames) @ ramp
+        det = s0 * s_2 - s_1**2
+        safe = np.where(det > 0.0, det, 1.0)
+        intercept = np.where(det > 0.0, (s_2 * b0 - s_1 * b1) / safe, 0.0)
+        slope = np.where(det > 0.0, (s0 * b1 - s_1 * b0) / safe, 0.0)
+        frames = frames - intercept[:, None] - slope[:, None] * ramp
+    tapers = weights * w
+    s1 = tapers.sum(axis=1)
+    s2 = (tapers**2).sum(axis=1)
+    keep = s2 >= MIN_GATED_POWER * reference
+    if not np.any(keep):
+        return None
+    spectra = np.fft.rfft(frames[keep] * tapers[keep], n=nfft, axis=-1)
+    power = np.abs(spectra) ** 2
+    density = one_sided * power / (fs * s2[keep][:, None])
+    amplitude = np.abs(spectra) * (2.0 / s1[keep][:, None])
+    return offsets[keep], density, amplitude, n
 
 
 def _window_peaks(

@@ -67,6 +67,7 @@ from sim_core.errors import ConfigError
 from sim_core.identify.averaging import AveragedSpectrum, AveragingConfig, average_psd, combine
 from sim_core.identify.confidence import assess_peaks
 from sim_core.identify.errors import IdentifyError
+from sim_core.identify.gating import gap_gate
 from sim_core.identify.spectrum import Spectrum, amplitude_spectrum, find_peaks_in_band
 from sim_core.identify.vehicle_removal import LateralContactModel, recover_lateral_contact
 from sim_core.identify.vertical_contact import (
@@ -75,7 +76,7 @@ from sim_core.identify.vertical_contact import (
     recover_vertical_contact,
 )
 from sim_core.identify.wind_compensation import compensate_wind, side_force_regressors
-from sim_core.sensors.resample import uniform_grid
+from sim_core.sensors.resample import gap_mask, uniform_grid
 
 NS_PER_S = 1_000_000_000
 CHANNEL_AXIS = {"lateral": 1, "vertical": 2}
@@ -667,6 +668,7 @@ class OnlineEstimator:
         stamps = t
         x = _column(self._pass.value, np.float64, t.size)
         compensated = False
+        gate: NDArray[np.float64] | None = None
         if self.vehicle is not None:
             vertical = isinstance(self.vehicle, VerticalContactModel)
             gyro = _column(self._pass.gyro, np.float64, t.size, 3)
@@ -674,6 +676,7 @@ class OnlineEstimator:
                 self.vehicle.tyre is not None
             )
             t, rate_hz, (x, gyro) = uniform_grid(stamps, x, gyro)
+            gate = _gate(stamps, t, rate_hz)
             x = contact_response(
                 x,
                 gyro,
@@ -687,15 +690,18 @@ class OnlineEstimator:
             # on tyres the side force's response is not the rail's w^2 / D: not compensated
             if wind is not None and isinstance(self.vehicle, LateralContactModel) and not on_tyres:
                 regressors = side_force_regressors(wind, gyro[:, 0], self.mast_height_m)
-                x = compensate_wind(x, regressors, rate_hz, self.vehicle).acceleration_mps2
+                x = compensate_wind(
+                    x, regressors, rate_hz, self.vehicle, weights=gate
+                ).acceleration_mps2
                 compensated = True
         else:
             t, rate_hz, (x,) = uniform_grid(stamps, x)
+            gate = _gate(stamps, t, rate_hz)
         averaging = self._averaging
         if averaging.band_high_hz > 0.5 * rate_hz:
             averaging = averaging.replace(band_high_hz=0.5 * rate_hz)
         try:
-            current = average_psd([[x]], rate_hz, averaging)
+            current = average_psd([[x]], rate_hz, averaging, gates=[[gate]])
         except IdentifyError:
             current = None
         return current, rate_hz, compensated
@@ -734,6 +740,15 @@ CONTACT_MODEL: dict[str, type[LateralContactModel] | type[VerticalContactModel]]
     "lateral": LateralContactModel,
     "vertical": VerticalContactModel,
 }
+
+
+def _gate(
+    stamps_ns: NDArray[np.int64], grid_ns: NDArray[np.int64], rate_hz: float
+) -> NDArray[np.float64] | None:
+    """The gate of the IMU's gaps on the analysis grid (:mod:`~sim_core.identify.gating`);
+    None for a record without gaps (analysed as before, bit for bit)."""
+    in_gap = gap_mask(stamps_ns, grid_ns, rate_hz)
+    return gap_gate(in_gap, rate_hz) if np.any(in_gap) else None
 
 
 def contact_response(

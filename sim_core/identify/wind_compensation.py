@@ -119,6 +119,8 @@ def compensate_wind(
     sample_rate_hz: float,
     model: LateralContactModel,
     config: ContactRecoveryConfig | None = None,
+    *,
+    weights: NDArray[np.float64] | None = None,
 ) -> WindCompensation:
     """Fit ``theta`` by least squares and add ``sum_k theta_k h_k`` back (module docstring).
 
@@ -128,6 +130,8 @@ def compensate_wind(
         sample_rate_hz: Hz.
         model: the estimator's (nominal) sway equation of the car.
         config: the recovery's band and padding (the same as the recovery used).
+        weights: (K,) in [0, 1], each sample's weight in the fit (the IMU's gaps gated out,
+            :func:`~sim_core.identify.gating.gap_gate`); default all 1.
     """
     y = np.asarray(contact_acceleration_mps2, dtype=np.float64)
     if regressors.shape[0] != y.size:
@@ -136,13 +140,19 @@ def compensate_wind(
         )
     h = filtered_regressors(regressors, sample_rate_hz, model, config)
     # R''_est = deck - h theta: minimise |R''_est + h theta|^2
-    scale = np.linalg.norm(h, axis=0)
+    root = None if weights is None else np.sqrt(np.asarray(weights, dtype=np.float64))
+    if root is not None and root.shape != y.shape:
+        raise SpectrumInputError(f"{root.size} weights for {y.size} IMU samples")
+    hw = h if root is None else h * root[:, None]
+    yw = y if root is None else y * root
+    scale = np.linalg.norm(hw, axis=0)
     scale[scale == 0.0] = 1.0
-    theta_scaled, *_ = np.linalg.lstsq(h / scale, -y, rcond=None)
+    theta_scaled, *_ = np.linalg.lstsq(hw / scale, -yw, rcond=None)
     theta = theta_scaled / scale
     out = y + h @ theta
-    power = float(np.sum(y**2))
-    removed = 1.0 - float(np.sum(out**2)) / power if power > 0.0 else 0.0
+    w = np.ones_like(y) if weights is None else np.asarray(weights, dtype=np.float64)
+    power = float(np.sum(w * y**2))
+    removed = 1.0 - float(np.sum(w * out**2)) / power if power > 0.0 else 0.0
     return WindCompensation(
         acceleration_mps2=np.asarray(out, dtype=np.float64),
         coefficients=np.asarray(theta, dtype=np.float64),

@@ -70,3 +70,26 @@ def uniform_grid(
                 )
             )
     return grid, rate_hz, out
+
+
+#: A spacing of received stamps above this many nominal periods is a gap: one lost sample
+#: doubles a spacing, and a jitter of 0.1 period rms (0.5 ms at 200 Hz) moves it past 1.75
+#: periods about once in 1e7 spacings (5.3 sigma of a difference of two jitters).
+GAP_PERIODS = 1.75
+
+
+def gap_mask(
+    t_ns: NDArray[np.int64], grid_ns: NDArray[np.int64], rate_hz: float
+) -> NDArray[np.bool_]:
+    """Grid points (M,) that fall inside a gap of the stamps ``t_ns`` (N,): between two
+    received samples more than :data:`GAP_PERIODS` nominal periods (``1 / rate_hz``) apart,
+    where :func:`uniform_grid` bridged the record by a straight line."""
+    t = np.asarray(t_ns, dtype=np.int64)
+    grid = np.asarray(grid_ns, dtype=np.int64)
+    steps = np.diff(t)
+    wide = steps > GAP_PERIODS * NS_PER_S / rate_hz
+    if not np.any(wide):
+        return np.zeros(grid.size, dtype=bool)
+    # the step each grid point lies in (a point on a stamp belongs to the step after it)
+    step = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, steps.size - 1)
+    return np.asarray(wide[step] & (grid > t[step]), dtype=bool)

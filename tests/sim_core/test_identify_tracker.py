@@ -285,11 +285,11 @@ def test_without_hop_estimates_a_wind_record_cleared_after_the_last_hop_is_still
     jump_at = int(np.searchsorted(t_ns, 30_200_000_000))  # last hop 30 s, off the deck 30.5 s
     failed: list[int] = []
 
-    def final_fails_once(passes: list, rate_hz: float, config: object) -> object:
+    def final_fails_once(passes: list, rate_hz: float, config: object, **gated: object) -> object:
         if not failed and passes[0][0].size > 25.2 * RATE_HZ:  # pass 0's final, no hop
             failed.append(passes[0][0].size)
             raise IdentifyError("made to fail")
-        return average_psd(passes, rate_hz, config)
+        return average_psd(passes, rate_hz, config, **gated)
 
     monkeypatch.setattr(tracker, "average_psd", final_fails_once)
 
