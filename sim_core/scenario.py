@@ -108,6 +108,15 @@ class Scenario(ConfigBase):
         stayed = self.bridge.cable_stayed
         return float(stayed.side_span_m + stayed.main_span_m)
 
+    @property
+    def span_breaks_m(self) -> tuple[float, ...]:
+        """Stations where one span of the deck ends and the next begins (map x), m: the
+        cable-stayed bridge's pylon (its side span first); none for a simple beam. What a
+        team reads off the drawings (the estimator's map)."""
+        if self.bridge.kind == "simple_beam":
+            return ()
+        return (float(self.bridge.cable_stayed.side_span_m),)
+
     def rng(self, stream: str) -> np.random.Generator:
         """An independent, reproducible random generator for one named stream.
 

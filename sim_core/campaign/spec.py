@@ -61,7 +61,7 @@ from sim_core.campaign.errors import CampaignError
 from sim_core.campaign.scoring import CAR_MODELS, METHODS, SPECS
 from sim_core.config import from_mapping, read_document
 from sim_core.errors import ConfigError
-from sim_core.identify.tracker import EstimatorConfig
+from sim_core.identify.tracker import EstimatorConfig, breaks_inside
 from sim_core.scenario import SEED_MAX, Scenario
 
 TOP_KEYS = ("name", "description", "base", "grid", "score", "change")
@@ -413,8 +413,13 @@ def _estimator_config(
     label = f"{where}: grid.estimator.{name}" if name else f"{where}: estimator"
     values = {k: v for k, v in settings.items() if k not in SPECS}
     values.update(settings.get(channel, {}))
-    defaults = EstimatorConfig.for_channel(channel, bridge_end_m=scenario.deck_length_m)
-    return from_mapping(EstimatorConfig, {**defaults.to_dict(), **values}, where=label)
+    defaults = EstimatorConfig.for_map(channel, scenario)
+    merged = {**defaults.to_dict(), **values}
+    if "span_breaks_m" not in values:  # a narrowed deck keeps the map's breaks inside it
+        merged["span_breaks_m"] = breaks_inside(
+            defaults.span_breaks_m, merged["bridge_start_m"], merged["bridge_end_m"]
+        )
+    return from_mapping(EstimatorConfig, merged, where=label)
 
 
 def _damages(raw: Any, where: str) -> dict[str, tuple[tuple[int, ...], int]] | None:

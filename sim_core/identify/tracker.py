@@ -55,7 +55,8 @@ from __future__ import annotations
 
 from array import array
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from itertools import pairwise
 from typing import Any
 
 import numpy as np
@@ -65,7 +66,7 @@ from scipy.signal import peak_prominences
 from sim_core.config import ConfigBase, param
 from sim_core.errors import ConfigError
 from sim_core.identify.averaging import AveragedSpectrum, AveragingConfig, average_psd, combine
-from sim_core.identify.confidence import assess_peaks
+from sim_core.identify.confidence import ConfidenceConfig, assess_peaks
 from sim_core.identify.errors import IdentifyError
 from sim_core.identify.gating import gap_gate
 from sim_core.identify.spectrum import Spectrum, amplitude_spectrum, find_peaks_in_band
@@ -113,6 +114,12 @@ class EstimatorConfig(ConfigBase):
     pad_factor: int = param(8, doc="zero padding: FFT length >= pad_factor x record", ge=1, le=64)
     bridge_start_m: float = param(0.0, unit="m", doc="station where the deck begins (map x)")
     bridge_end_m: float = param(510.0, unit="m", doc="station where the deck ends (map x)")
+    span_breaks_m: tuple[float, ...] = param(
+        (),
+        unit="m",
+        doc="stations where one span ends and the next begins (the map's pylons and piers): "
+        "method welch also averages and confirms peaks span by span",
+    )
     stability_hz: float = param(
         0.02, unit="Hz", doc="peak drift allowed between estimates", gt=0.0
     )
@@ -160,6 +167,14 @@ class EstimatorConfig(ConfigBase):
             )
         if self.bridge_end_m <= self.bridge_start_m:
             raise ConfigError("bridge_end_m must exceed bridge_start_m")
+        breaks = self.span_breaks_m
+        if any(b <= a for a, b in pairwise(breaks)) or any(
+            not self.bridge_start_m < b < self.bridge_end_m for b in breaks
+        ):
+            raise ConfigError(
+                f"span_breaks_m = {list(breaks)} must increase strictly inside the deck "
+                f"({self.bridge_start_m:g}, {self.bridge_end_m:g}) m"
+            )
 
     @property
     def removes_vehicle(self) -> bool:
@@ -205,6 +220,27 @@ class EstimatorConfig(ConfigBase):
         if channel == "vertical":
             return cls.vertical(**overrides)
         return cls(**{"channel": channel, **overrides})
+
+    @classmethod
+    def for_map(cls, channel: str, scenario: Any, **overrides: Any) -> EstimatorConfig:
+        """The defaults of ``channel`` (:meth:`for_channel`) on ``scenario``'s map: the deck
+        from 0 to its length, and on the lateral channel its spans (``span_breaks_m``: the
+        pylon), so that a mode that lives on one span is confirmed from that span's records;
+        ``overrides`` win (a deck narrowed by ``bridge_start_m`` / ``bridge_end_m`` keeps
+        the map's breaks that lie inside it).
+
+        Raises:
+            ConfigError: an unknown channel.
+        """
+        values: dict[str, Any] = {"bridge_end_m": float(scenario.deck_length_m)}
+        values.update(overrides)
+        if channel == "lateral" and "span_breaks_m" not in overrides:
+            values["span_breaks_m"] = breaks_inside(
+                getattr(scenario, "span_breaks_m", ()),
+                values.get("bridge_start_m", 0.0),
+                values["bridge_end_m"],
+            )
+        return cls.for_channel(channel, **values)
 
     def averaging(self) -> AveragingConfig:
         """The Welch settings of method welch."""
@@ -369,6 +405,12 @@ class OnlineEstimator:
         self._previous_peaks: tuple[PeakResult, ...] = ()
         self._completed: list[AveragedSpectrum] = []
         self._pass_average: AveragedSpectrum | None = None
+        # per span of the map (span_breaks_m): the completed crossings' and the current one's
+        self._completed_spans: list[list[AveragedSpectrum]] = [
+            []
+            for _ in range(len(self.config.span_breaks_m) + 1 if self.config.span_breaks_m else 0)
+        ]
+        self._span_averages: list[AveragedSpectrum | None] = []
         self.resets = getattr(self, "resets", -1) + 1
 
     @property
@@ -542,7 +584,13 @@ class OnlineEstimator:
                     out.append(final)
                 if self._pass_average is not None and cfg.combine_passes:
                     self._completed.append(self._pass_average)
+                    for done, span in zip(
+                        self._completed_spans, self._span_averages, strict=False
+                    ):
+                        if span is not None:
+                            done.append(span)
                 self._pass_average = None
+                self._span_averages = []
                 self._passes += 1
                 self._pass = crossing = _Pass()
             self._on_bridge = on_bridge
@@ -571,9 +619,10 @@ class OnlineEstimator:
                 if t is None:
                     continue
                 no_wind = wind_ns is None and self.config.compensates_wind
-                current = self._crossing_average(t, wind_ns, no_wind=no_wind)[0]
+                current, _, _, spans = self._crossing_average(t, wind_ns, no_wind=no_wind)
                 if current is not None:
                     self._pass_average = current
+                    self._span_averages = spans
                     break
         hops.clear()
 
@@ -618,30 +667,19 @@ class OnlineEstimator:
     def _welch_estimate(self, t: NDArray[np.int64], *, final: bool) -> Estimate | None:
         """Method welch: the crossing so far (and the completed ones) averaged."""
         cfg = self.config
-        current, rate_hz, compensated = self._crossing_average(t)
+        current, rate_hz, compensated, spans = self._crossing_average(t)
         if current is None:
             return None
         self._pass_average = current
+        self._span_averages = spans
         combined = combine(current, *self._completed) if self._completed else current
         spectrum = combined.amplitude_spectrum()
-        try:
-            found = combined.peaks()
-        except IdentifyError:
-            found = []
-        assessed = assess_peaks(combined, found) if found else []
-        peaks = []
-        for peak, measure in zip(found, assessed, strict=True):
-            margin = float(np.clip((measure.snr_db - measure.snr_threshold_db) / 12.0 + 0.5, 0, 1))
-            peaks.append(
-                PeakResult(
-                    frequency_hz=peak.frequency_hz,
-                    amplitude=peak.amplitude,
-                    prominence=_prominence(spectrum, peak.frequency_hz),
-                    snr_db=measure.snr_db,
-                    confidence=margin * measure.support,
-                    confirmed=measure.confirmed,
-                )
-            )
+        peaks = _assessed_peaks(combined, spectrum)
+        for k, span in enumerate(spans):
+            done = self._completed_spans[k]
+            pool = ([span] if span is not None else []) + done
+            if pool:
+                peaks = _confirmed_by_span(peaks, combine(*pool), spectrum)
         result = tuple(sorted(peaks, key=lambda p: p.frequency_hz))
         self._previous_peaks = result
         return Estimate(
@@ -660,10 +698,12 @@ class OnlineEstimator:
 
     def _crossing_average(
         self, t: NDArray[np.int64], wind_until_ns: int | None = None, *, no_wind: bool = False
-    ) -> tuple[AveragedSpectrum | None, float, bool]:
+    ) -> tuple[AveragedSpectrum | None, float, bool, list[AveragedSpectrum | None]]:
         """Method welch: the averaged PSD of the crossing's samples stamped ``t`` (None if no
-        window), the sample rate (Hz) and whether the wind was compensated; the anemometer
-        readings up to ``wind_until_ns`` (default all) or, ``no_wind``, none."""
+        window), the sample rate (Hz), whether the wind was compensated, and the averages of
+        the record's parts on each span of the map (``span_breaks_m``; empty without; None
+        for a span with no window yet); the anemometer readings up to ``wind_until_ns``
+        (default all) or, ``no_wind``, none."""
         cfg = self.config
         stamps = t
         x = _column(self._pass.value, np.float64, t.size)
@@ -704,7 +744,33 @@ class OnlineEstimator:
             current = average_psd([[x]], rate_hz, averaging, gates=[[gate]])
         except IdentifyError:
             current = None
-        return current, rate_hz, compensated
+        spans: list[AveragedSpectrum | None] = []
+        if cfg.span_breaks_m and current is not None:
+            stations = np.interp(
+                (t - stamps[0]).astype(np.float64),
+                (stamps - stamps[0]).astype(np.float64),
+                _column(self._pass.x_m, np.float64, stamps.size),
+            )
+            span_of = np.searchsorted(np.asarray(cfg.span_breaks_m), stations)
+            short = averaging.replace(min_segment_s=SPAN_MIN_SEGMENT_S)
+            for k in range(len(cfg.span_breaks_m) + 1):
+                part = np.flatnonzero(span_of == k)
+                if part.size == 0:
+                    spans.append(None)
+                    continue
+                piece = slice(part[0], part[-1] + 1)
+                try:
+                    spans.append(
+                        average_psd(
+                            [[x[piece]]],
+                            rate_hz,
+                            short,
+                            gates=[[None if gate is None else gate[piece]]],
+                        )
+                    )
+                except IdentifyError:
+                    spans.append(None)
+        return current, rate_hz, compensated, spans
 
     def _speed_mps(self, t: NDArray[np.int64]) -> float | None:
         """The car's mean speed over the pass so far (least squares on its stations), m/s;
@@ -742,6 +808,56 @@ CONTACT_MODEL: dict[str, type[LateralContactModel] | type[VerticalContactModel]]
 }
 
 
+#: The shortest part of a crossing on one span that is analysed, s (a 0.25 Hz resolution:
+#: KPH's side span takes 9 s at 72 km/h, shorter than the 12 s window, and is analysed as
+#: one window of its own length, :func:`~sim_core.identify.averaging.average_psd`'s "pad").
+SPAN_MIN_SEGMENT_S = 4.0
+
+
+def _assessed_peaks(averaged: AveragedSpectrum, spectrum: Spectrum) -> list[PeakResult]:
+    """The averaged spectrum's peaks in its band with their confidence (method welch)."""
+    try:
+        found = averaged.peaks()
+    except IdentifyError:
+        return []
+    peaks = []
+    for peak, measure in zip(found, assess_peaks(averaged, found), strict=True):
+        margin = float(np.clip((measure.snr_db - measure.snr_threshold_db) / 12.0 + 0.5, 0, 1))
+        peaks.append(
+            PeakResult(
+                frequency_hz=peak.frequency_hz,
+                amplitude=peak.amplitude,
+                prominence=_prominence(spectrum, peak.frequency_hz),
+                snr_db=measure.snr_db,
+                confidence=margin * measure.support,
+                confirmed=measure.confirmed,
+            )
+        )
+    return peaks
+
+
+def _confirmed_by_span(
+    peaks: list[PeakResult], span: AveragedSpectrum, spectrum: Spectrum
+) -> list[PeakResult]:
+    """``peaks`` (of the whole crossings' average, read off ``spectrum``) with what the
+    average of one span's parts confirms: a whole-average peak within ``near_hz`` of a peak
+    the span confirms becomes confirmed (its frequency stays the whole average's); a peak
+    confirmed on the span alone is added with its own frequency and measures."""
+    near_hz = ConfidenceConfig().near_hz
+    out = list(peaks)
+    for found in _assessed_peaks(span, span.amplitude_spectrum()):
+        if not found.confirmed:
+            continue
+        distance = [abs(p.frequency_hz - found.frequency_hz) for p in out]
+        nearest = int(np.argmin(distance)) if distance else -1
+        if nearest >= 0 and distance[nearest] <= near_hz:
+            if not out[nearest].confirmed:
+                out[nearest] = replace(out[nearest], confirmed=True)
+        else:
+            out.append(replace(found, prominence=_prominence(spectrum, found.frequency_hz)))
+    return out
+
+
 def _gate(
     stamps_ns: NDArray[np.int64], grid_ns: NDArray[np.int64], rate_hz: float
 ) -> NDArray[np.float64] | None:
@@ -749,6 +865,16 @@ def _gate(
     None for a record without gaps (analysed as before, bit for bit)."""
     in_gap = gap_mask(stamps_ns, grid_ns, rate_hz)
     return gap_gate(in_gap, rate_hz) if np.any(in_gap) else None
+
+
+def breaks_inside(breaks_m: Any, start_m: Any, end_m: Any) -> tuple[float, ...]:
+    """The span breaks (m) that lie strictly inside the deck from ``start_m`` to ``end_m``;
+    all of them when the ends are not numbers (the config's check then names the bad end)."""
+    try:
+        start, end = float(start_m), float(end_m)
+    except (TypeError, ValueError):
+        return tuple(float(b) for b in breaks_m)
+    return tuple(float(b) for b in breaks_m if start < float(b) < end)
 
 
 def contact_response(

@@ -1018,7 +1018,9 @@ def default_estimator_config(result: CrossingResult, scenario: Any) -> Any:
     from sim_core.identify.tracker import EstimatorConfig
 
     sway = "y" in VehicleModel.from_config(scenario.test_car).dof_names
-    return EstimatorConfig(bridge_end_m=result.deck_length_m, remove_vehicle=sway)
+    return EstimatorConfig.for_map(
+        "lateral", scenario, bridge_end_m=result.deck_length_m, remove_vehicle=sway
+    )
 
 
 def estimate_crossing(

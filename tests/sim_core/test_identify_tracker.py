@@ -319,3 +319,60 @@ def test_without_hop_estimates_a_wind_record_cleared_after_the_last_hop_is_still
     assert finals[0].passes_combined == 2
     _same_finals(with_hops, finals)
     _same_pass_spectra(full, lean)
+
+
+#: The side-span tone's amplitude, m/s^2: at 0.0015 the whole crossings' average confirms it
+#: in none of seeds 0-5, the side span's in five (at 0.002 the whole's already in three).
+SIDE_AMPLITUDE = 0.0015
+
+
+def _span_passes(seed: int, passes: int):
+    """``passes`` crossings of 510 m at 20 m/s (30 s of record each, 20 s apart) whose
+    lateral channel holds a 0.68 Hz tone over the whole deck and a weaker 1.15 Hz tone only
+    on the first 180 m (a mode that lives on the side span), in white noise."""
+    rng = np.random.default_rng(seed)
+    t_all, f_all, ot_all, ox_all = [], [], [], []
+    for k in range(passes):
+        start_s = k * 50.0
+        t = start_s + np.arange(int(30.0 * RATE_HZ)) / RATE_HZ
+        x = -40.0 + SPEED_MPS * (t - start_s)
+        side = (x >= 0.0) & (x < 180.0)
+        lateral = (
+            0.004 * np.sin(2 * np.pi * 0.68 * t + rng.uniform(0, 6.3))
+            + SIDE_AMPLITUDE * side * np.sin(2 * np.pi * 1.15 * t + rng.uniform(0, 6.3))
+            + 0.01 * rng.standard_normal(t.size)
+        )
+        force = np.zeros((t.size, 3))
+        force[:, 1] = lateral
+        t_ns = np.round(t * 1e9).astype(np.int64)
+        t_all.append(t_ns)
+        f_all.append(force)
+        ot_all.append(t_ns[::4])
+        ox_all.append(x[::4])
+    return (
+        np.concatenate(t_all),
+        np.concatenate(f_all),
+        np.concatenate(ot_all),
+        np.concatenate(ox_all),
+    )
+
+
+@pytest.mark.slow
+def test_a_mode_that_lives_on_one_span_is_confirmed_from_that_spans_records() -> None:
+    """Averaged over whole crossings the side-span tone stays tentative (its windows'
+    support is that of the side span's share of the record); averaged over the side span's
+    parts alone it is confirmed, at its frequency, and the whole-deck tone stays confirmed."""
+    plain = EstimatorConfig(remove_vehicle=False, peak_count=4)
+    spans = plain.replace(span_breaks_m=(180.0,))
+    hits = {"plain": 0, "spans": 0}
+    for seed in range(6):
+        data = _span_passes(seed, 6)
+        for name, config in (("plain", plain), ("spans", spans)):
+            estimator = OnlineEstimator(config, hop_estimates=False)
+            final = [e for e in run(estimator, True, data) if e.final][-1]
+            near = [p for p in final.peaks if abs(p.frequency_hz - 1.15) < 0.03]
+            hits[name] += any(p.confirmed for p in near)
+            assert any(p.confirmed and abs(p.frequency_hz - 0.68) < 0.02 for p in final.peaks)
+    assert hits["spans"] >= 4 and hits["plain"] <= 1
+    with pytest.raises(ConfigError, match="span_breaks_m"):
+        EstimatorConfig(span_breaks_m=(600.0,))

@@ -78,7 +78,7 @@ def estimator_config(
     import yaml
 
     from sim_core.config import from_mapping
-    from sim_core.identify.tracker import EstimatorConfig
+    from sim_core.identify.tracker import EstimatorConfig, breaks_inside
 
     known = [f.name for f in dataclasses.fields(EstimatorConfig)]
     parsed: dict[str, Any] = {}
@@ -93,9 +93,13 @@ def estimator_config(
             raise CliError(f"--set {item}: {text!r} is not a value ({problem})") from None
     # An unknown channel is the config's own ConfigError: one line, exit status 2.
     channel = str(parsed.get("channel", channel))
-    base = EstimatorConfig.for_channel(channel, bridge_end_m=float(scenario.deck_length_m))
+    base = EstimatorConfig.for_map(channel, scenario)
     values: dict[str, Any] = {name: getattr(base, name) for name in known}
     values.update(parsed)
+    if "span_breaks_m" not in parsed:  # a narrowed deck keeps the map's breaks inside it
+        values["span_breaks_m"] = breaks_inside(
+            base.span_breaks_m, values["bridge_start_m"], values["bridge_end_m"]
+        )
     return from_mapping(EstimatorConfig, values, where="--set")
 
 

@@ -108,8 +108,7 @@ def spectrum_message(estimate: Estimate, channel: str) -> Spectrum:
 def estimator_defaults(scenario: object, channel: str = "lateral") -> EstimatorConfig:
     """Estimator settings for a scenario and channel: the deck from 0 to its length, and the
     channel's band and windows (``EstimatorConfig.vertical`` for the vertical one)."""
-    deck_m = float(scenario.deck_length_m)  # type: ignore[attr-defined]
-    return EstimatorConfig.for_channel(channel, bridge_end_m=deck_m)
+    return EstimatorConfig.for_map(channel, scenario)
 
 
 #: Topics of the results, per channel: (frequencies, spectrum).
@@ -131,6 +130,14 @@ class EstimatorNode(Node):
         declare_config(self, EstimatorConfig(), only=("channel",))
         channel = str(self.get_parameter("channel").value)
         base = estimator_defaults(scenario, channel)  # an unknown channel: ConfigError, exit 2
+        # Then the deck: a deck narrowed by parameters keeps the map's span breaks inside it.
+        declare_config(self, base, only=("bridge_start_m", "bridge_end_m"))
+        base = base.for_map(
+            channel,
+            scenario,
+            bridge_start_m=self.get_parameter("bridge_start_m").value,
+            bridge_end_m=self.get_parameter("bridge_end_m").value,
+        )
         declare_config(self, base)
         self.config = config_from_parameters(self, EstimatorConfig, base)
         self.result_file = str(
