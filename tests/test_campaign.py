@@ -186,17 +186,17 @@ def test_a_run_feeds_each_estimator_variant_once(
         text + 'pass_counts = [1]\ncar_models = ["perturbed", "exact"]\n', encoding="utf-8"
     )
     fed: list[str] = []
-    feed = scoring.feed_crossing
+    run = scoring.run_estimator
 
-    def counted(estimator: Any, result: Any) -> list[Any]:
-        fed.append(estimator.config.method)
-        return feed(estimator, result)
+    def counted(name: str, *args: Any, **kwargs: Any) -> Any:
+        fed.append(name)
+        return run(name, *args, **kwargs)
 
-    monkeypatch.setattr(scoring, "feed_crossing", counted)
+    monkeypatch.setattr(scoring, "run_estimator", counted)
     row = execute_run(load(path).runs[0]).row
     assert row["status"] == "ok", row["error"]
     # estimator and no-cancel for each car model, the paper's method once (not 1 + 3 + 3)
-    assert sorted(fed) == ["welch"] * 4 + ["window"]
+    assert sorted(fed) == ["estimator"] * 2 + ["no-cancel"] * 2 + ["paper"]
     exact = row["by_passes"]["vertical"]["exact"]
     after_one = exact["estimator"]["1"]
     found = sorted(after_one["confirmed_hz"] + after_one["tentative_hz"])

@@ -3,12 +3,15 @@
 :func:`execute_run` is what a Dask worker executes: it simulates the run offline
 (:func:`sim_core.vbi.simulate.run_crossing`), scores it (:mod:`sim_core.campaign.scoring`)
 and returns its row, JSON-ready. It never raises for a failure of the run itself: the row
-then has ``status = "failed"`` and the error's one line, and the campaign goes on. A failure
-of the run's surroundings (:func:`environmental`: a full disk, no memory left) gives
-``status = "lost"`` instead, which ``--resume`` runs again. All the
-run's randomness comes from its scenario's seed, so a row is the same on every worker and
-every scheduler, apart from :data:`VOLATILE`: ``simulate_s`` (the simulation's wall time;
-``wall_s`` - ``simulate_s`` is the scoring's), ``wall_s`` and ``worker``.
+then has ``status = "failed"`` and the error's one line, and the campaign goes on. A method
+other than ``estimator`` that fails (a plug-in that raises, returns garbage or runs out of
+time) gives its one line in the row's ``method_errors[channel][method]``, and the run's
+other methods keep their results. A failure of the run's surroundings (:func:`environmental`:
+a full disk, no memory left) gives ``status = "lost"`` instead, which ``--resume`` runs
+again. All the run's randomness comes from its scenario's seed, so a row is the same on
+every worker and every scheduler, apart from :data:`VOLATILE`: ``simulate_s`` (the
+simulation's wall time; ``wall_s`` - ``simulate_s`` is the scoring's), ``wall_s`` and
+``worker``.
 """
 
 from __future__ import annotations
@@ -113,9 +116,9 @@ def execute_run(
         row["simulate_s"] = result.wall_s
         row.update({"modes_hz": {}, "estimates_hz": {}, "errors": {}, "all_pass_peaks_hz": {}})
         for channel in spec.channels:
-            # each estimator variant is fed the record once: score_channel's estimator is
-            # by_passes' exact one, and the paper's method is the same for both car models
-            feeds = Feeds(result)
+            # each method is fed the record once: score_channel's estimator is by_passes'
+            # exact one, and the paper's method is the same for both car models
+            feeds = Feeds(result, timeout_s=spec.timeout_s)
             scored = score_channel(
                 result,
                 spec.scenario,
@@ -125,11 +128,13 @@ def execute_run(
                 ("estimator",) if spec.pass_counts else spec.methods,
                 keep_spectra=spec.keep_spectra,
                 feeds=feeds,
+                method_settings=spec.method_settings,
             )
             row["modes_hz"][channel] = scored.modes_hz
             row["estimates_hz"][channel] = scored.estimates_hz
             row["errors"][channel] = scored.errors
             row["all_pass_peaks_hz"][channel] = scored.all_pass_peaks_hz
+            failures = dict(scored.method_errors)
             if spec.keep_spectra:
                 spectra[channel] = scored.pass_spectra
             if spec.pass_counts:
@@ -143,9 +148,13 @@ def execute_run(
                         spec.pass_counts,
                         model,
                         feeds=feeds,
+                        method_settings=spec.method_settings,
+                        failures=failures,
                     )
                     for model in spec.car_models
                 }
+            if failures:  # only a run with a failed method has the key
+                row.setdefault("method_errors", {})[channel] = failures
         if bag_writer is not None and bag_path is not None:
             _remove(bag_path)
             bag_writer(result, spec.scenario, bag_path)

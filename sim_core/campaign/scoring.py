@@ -1,8 +1,10 @@
 """Scoring one simulated run: each method's frequencies on each IMU channel, against the
 run's own model modes (what ``benchmarks/bench_estimator_channels.py`` measures).
 
-Methods (:data:`METHODS`), each fed the record as the ROS graph feeds the estimator node
-(:func:`sim_core.vbi.simulate.feed_crossing`: IMU at every sample, odometry at 50 Hz):
+Methods: the built-ins (:data:`METHODS`) and any installed plug-in
+(:mod:`sim_core.identify.plugin`, by name), each fed the record through the plug-in
+interface as the ROS graph feeds the estimator node
+(:func:`~sim_core.identify.plugin.record_blocks`: IMU at every sample, odometry at 50 Hz):
 
 * ``estimator``: :class:`~sim_core.identify.tracker.OnlineEstimator` with the run's settings
   (default: ``EstimatorConfig.for_channel``, method ``welch``, the car removed);
@@ -16,7 +18,14 @@ Methods (:data:`METHODS`), each fed the record as the ROS graph feeds the estima
   car-removed on-bridge stream (single channel, decimated to 20 Hz, 80 block rows, orders
   up to 60, relaxed hard criteria); its estimates are the medians of the two most populated
   clusters of stable poles in the band, with every pass's poles pooled for N passes. It needs
-  the ``pyoma-2`` package (a dev dependency).
+  the ``pyoma-2`` package (a dev dependency). It is no plug-in: it reads the simulator's
+  on-bridge flags and the car's set speed, which a plug-in is not given;
+* a plug-in: its final estimates, with its settings from ``score.method_settings``; its
+  car is the one the built-ins believe in (the run's, or the perturbed one).
+
+A method other than ``estimator`` that fails on a run (a plug-in raised, returned garbage
+or ran out of time, :class:`~sim_core.identify.plugin.PluginError`; too few final
+estimates) gives its one line in ``ChannelScore.method_errors``; the others keep theirs.
 
 Each method gives its frequencies after the first pass and after the last. The error of a
 mode is that of the nearest estimate, ``|f - f_mode| / f_mode`` (None when the method gave
@@ -28,17 +37,20 @@ tentative peaks after N passes, with the estimator's car model exact or perturbe
 method has no tentative peaks).
 
 Scoring reads only each crossing's final estimate, so the estimators make no other
-(``OnlineEstimator(hop_estimates=False)``: the same finals). A :class:`Feeds` handed to both
-functions feeds each estimator variant the record once per run: :func:`score_channel`'s
+(``EstimatorContext.finals_only``; the built-ins then run ``OnlineEstimator(hop_estimates=
+False)``: the same finals). A :class:`Feeds` handed to both functions feeds each method the
+record once per run: :func:`score_channel`'s
 estimator is ``score_pass_counts``'s exact-model one, and the paper's method, which uses no
 car model, is the same for both car models.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 import os
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -46,15 +58,21 @@ from numpy.typing import NDArray
 
 from sim_core.campaign.errors import RunError
 from sim_core.identify.nominal_car import CarModelTolerance, estimator_scenario
+from sim_core.identify.plugin import (
+    BUILTINS,
+    EstimatorContext,
+    PluginError,
+    builtin_config,
+    record_blocks,
+    run_estimator,
+)
 from sim_core.identify.tracker import (
     CHANNEL_AXIS,
     CONTACT_MODEL,
-    Estimate,
     EstimatorConfig,
-    OnlineEstimator,
     contact_response,
 )
-from sim_core.vbi.simulate import CrossingResult, feed_crossing
+from sim_core.vbi.simulate import CrossingResult
 
 METHODS: tuple[str, ...] = ("estimator", "no-cancel", "no-wind", "paper", "SSI-cov")
 #: The estimator's car model: the simulator's own, or perturbed (``CarModelTolerance()``).
@@ -87,9 +105,7 @@ SPECS: dict[str, ChannelSpec] = {
 }
 
 
-def finals(
-    estimates: list[Estimate] | tuple[Estimate, ...], passes: int
-) -> tuple[list[float], list[float]]:
+def finals(estimates: Sequence[Any], passes: int) -> tuple[list[float], list[float]]:
     """The peak frequencies (Hz) of the final estimates of the first and of the last pass.
 
     Raises:
@@ -106,38 +122,81 @@ def finals(
 
 @dataclass(frozen=True)
 class Fed:
-    """What scoring keeps of one estimator variant fed one run's record.
+    """What scoring keeps of one method fed one run's record.
 
     Attributes:
-        finals: its final estimates, in order (one per crossing that gave one).
-        pass_spectra: its ``pass_spectra`` after the record (method welch with
-            ``combine_passes``; empty otherwise).
+        finals: its final estimates, in order (one per crossing that gave one;
+            :class:`~sim_core.identify.plugin.PluginEstimate`).
+        pass_spectra: a built-in's ``pass_spectra`` after the record (method welch with
+            ``combine_passes``; empty otherwise and for other plug-ins).
     """
 
-    finals: tuple[Estimate, ...]
+    finals: tuple[Any, ...]
     pass_spectra: tuple[Any, ...]
 
 
 class Feeds:
-    """Each estimator variant of one run fed its record once (:func:`feed_crossing`), kept
-    by settings and car model: the car model only counts for settings that remove the car
-    (``EstimatorConfig.removes_vehicle``), since only those take it from the scenario."""
+    """Each method of one run fed its record once (:func:`~sim_core.identify.plugin.
+    record_blocks`, through :func:`~sim_core.identify.plugin.run_estimator`), kept by method,
+    settings and car model. A built-in is kept by its effective settings, and its car model
+    only counts for settings that remove the car (``EstimatorConfig.removes_vehicle``), since
+    only those use it: two built-ins with the same settings share one feed.
 
-    def __init__(self, result: CrossingResult) -> None:
+    ``timeout_s``: the wall-time limit of each plug-in that is not built in (None: none);
+    the built-ins run without one, so that a row does not depend on the machine's speed.
+    """
+
+    def __init__(self, result: CrossingResult, *, timeout_s: float | None = None) -> None:
         self.result = result
-        self._fed: dict[tuple[EstimatorConfig, str | None], Fed] = {}
+        self.timeout_s = timeout_s
+        self._fed: dict[tuple[Any, ...], Fed] = {}
 
-    def get(self, config: EstimatorConfig, scenario: Any, car_model: str = "exact") -> Fed:
-        """The variant ``config`` with the car of ``scenario`` (the ``car_model`` one the
-        estimator believes in: :func:`~sim_core.identify.nominal_car.estimator_scenario`),
-        fed the record on first use."""
-        key = (config, car_model if config.removes_vehicle else None)
+    def get(
+        self,
+        method: str,
+        config: EstimatorConfig,
+        scenario: Any,
+        car_model: str = "exact",
+        settings: Mapping[str, Any] | None = None,
+    ) -> Fed:
+        """Method ``method`` (a built-in or a plug-in's name) on the channel and deck of
+        ``config``, with the car of ``scenario`` (the ``car_model`` one the estimator
+        believes in: :func:`~sim_core.identify.nominal_car.estimator_scenario`), fed the
+        record on first use. A built-in's settings are ``config`` (its variant's own fields
+        win); a plug-in's are ``settings``.
+
+        Raises:
+            PluginError: the plug-in failed (raised, returned garbage, ran out of time).
+        """
+        builtin = method in BUILTINS
+        if builtin:
+            effective = builtin_config(method, config)
+            key: tuple[Any, ...] = (
+                "built-in",
+                effective,
+                car_model if effective.removes_vehicle else None,
+            )
+            given: Mapping[str, Any] = config.to_dict()
+        else:
+            given = dict(settings or {})
+            key = (method, json.dumps(given, sort_keys=True, default=str), car_model)
         fed = self._fed.get(key)
         if fed is None:
-            # the finals only: they are the same without the hop estimates
-            estimator = OnlineEstimator.for_scenario(config, scenario, hop_estimates=False)
-            estimates = feed_crossing(estimator, self.result)
-            fed = Fed(tuple(e for e in estimates if e.final), estimator.pass_spectra)
+            context = replace(
+                EstimatorContext.from_scenario(scenario, config.channel, finals_only=True),
+                bridge_start_m=config.bridge_start_m,
+                bridge_end_m=config.bridge_end_m,
+            )
+            estimator, estimates = run_estimator(
+                method,
+                context,
+                given,
+                record_blocks(self.result),
+                timeout_s=None if builtin else self.timeout_s,
+            )
+            fed = Fed(
+                tuple(e for e in estimates if e.final), getattr(estimator, "pass_spectra", ())
+            )
             self._fed[key] = fed
         return fed
 
@@ -259,6 +318,8 @@ class ChannelScore:
         errors: method -> when -> per mode relative error (None: no estimate).
         all_pass_peaks_hz: the estimator's last final estimate (every pass combined).
         pass_spectra: the estimator's per-pass averaged spectra (kept for change detection).
+        method_errors: method -> the one line of a method (other than ``estimator``) that
+            failed on this run; it has no estimates, the others keep theirs.
     """
 
     modes_hz: list[float]
@@ -266,6 +327,19 @@ class ChannelScore:
     errors: dict[str, dict[str, list[float | None]]]
     all_pass_peaks_hz: list[float]
     pass_spectra: tuple[Any, ...] = ()
+    method_errors: dict[str, str] = field(default_factory=dict)
+
+
+def scored_here(method: str, channel: str) -> bool:
+    """Whether ``method`` is scored on ``channel``: a built-in the channel has, or a
+    plug-in (it refuses a channel it does not serve, as a method error)."""
+    return method in SPECS[channel].methods or method not in METHODS
+
+
+def method_failure(exc: BaseException) -> str:
+    """A failed method's one line."""
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
 
 
 def score_channel(
@@ -277,16 +351,22 @@ def score_channel(
     *,
     keep_spectra: bool = False,
     feeds: Feeds | None = None,
+    method_settings: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> ChannelScore:
-    """Apply ``methods`` (those the channel has) to one channel of a run.
+    """Apply ``methods`` (the built-ins the channel has, and plug-ins) to one channel.
 
     Args:
-        feeds: the run's estimator variants already fed (shared with
-            :func:`score_pass_counts`); default: fed here.
+        feeds: the run's methods already fed (shared with :func:`score_pass_counts`);
+            default: fed here.
+        method_settings: a plug-in's settings by its name (the built-ins take ``config``).
+
+    A method other than ``estimator`` that fails (a plug-in's :class:`PluginError`, too
+    few final estimates) gives its one line in ``method_errors`` and no estimates.
 
     Raises:
-        RunError: a method gave fewer final estimates than the run has passes, SSI-cov is
-            asked for without pyoma2, or the model has fewer than two modes of the kind.
+        RunError: the estimator gave fewer final estimates than the run has passes, or the
+            model has fewer than two modes of the kind.
+        PluginError: the estimator failed.
     """
     spec = SPECS[channel]
     passes = int(scenario.test_car.passes)
@@ -294,26 +374,23 @@ def score_channel(
     if len(modes) < 2:
         raise RunError(f"the model has {len(modes)} {spec.kind} mode(s) among its modes: need 2")
     fed = Feeds(result) if feeds is None else feeds
-    estimator = fed.get(config, scenario)
+    settings = method_settings or {}
+    estimator = fed.get("estimator", config, scenario)
     first, last = finals(estimator.finals, passes)
     found: dict[str, tuple[list[float], list[float]]] = {"estimator": (first, last)}
+    failures: dict[str, str] = {}
     all_pass = [p.frequency_hz for p in estimator.finals[-1].peaks]
     spectra = estimator.pass_spectra if keep_spectra else ()
-    for method in (m for m in methods if m in spec.methods and m != "estimator"):
-        if method == "no-cancel":
-            found[method] = finals(
-                fed.get(config.replace(cancel_roughness=False), scenario).finals, passes
-            )
-        elif method == "no-wind":
-            found[method] = finals(
-                fed.get(config.replace(wind_compensation=False), scenario).finals, passes
-            )
-        elif method == "paper":
-            paper = config.replace(method="window", peak_count=2)
-            found[method] = finals(fed.get(paper, scenario).finals, passes)
-        elif method == "SSI-cov":
-            poles = pass_poles(result, scenario, channel, passes)
-            found[method] = (ssi_estimates(poles[0]), ssi_estimates(np.concatenate(poles)))
+    for method in (m for m in methods if scored_here(m, channel) and m != "estimator"):
+        try:
+            if method == "SSI-cov":
+                poles = pass_poles(result, scenario, channel, passes)
+                found[method] = (ssi_estimates(poles[0]), ssi_estimates(np.concatenate(poles)))
+            else:
+                got = fed.get(method, config, scenario, settings=settings.get(method))
+                found[method] = finals(got.finals, passes)
+        except (PluginError, RunError) as exc:
+            failures[method] = method_failure(exc)
     kept = [m for m in methods if m in found]
     return ChannelScore(
         modes_hz=modes,
@@ -324,10 +401,11 @@ def score_channel(
         },
         all_pass_peaks_hz=all_pass,
         pass_spectra=spectra,
+        method_errors=failures,
     )
 
 
-def _peak_lists(estimate: Estimate) -> dict[str, list[float]]:
+def _peak_lists(estimate: Any) -> dict[str, list[float]]:
     return {
         "confirmed_hz": [p.frequency_hz for p in estimate.peaks if p.confirmed],
         "tentative_hz": [p.frequency_hz for p in estimate.peaks if not p.confirmed],
@@ -344,49 +422,54 @@ def score_pass_counts(
     car_model: str,
     *,
     feeds: Feeds | None = None,
+    method_settings: Mapping[str, Mapping[str, Any]] | None = None,
+    failures: dict[str, str] | None = None,
 ) -> dict[str, dict[str, dict[str, list[float]]]]:
     """method -> str(N) -> ``{"confirmed_hz": [...], "tentative_hz": [...]}`` after N passes.
 
-    The estimator's methods see the car through ``estimator_scenario`` (``car_model``
-    "perturbed": :class:`CarModelTolerance` defaults, drawn from the run's seed); the paper's
-    method uses no car model. After N passes: the N-th final estimate (the welch methods
-    combine passes 1..N; the paper's is the N-th crossing alone); SSI-cov pools the stable
-    poles of passes 1..N.
+    The methods see the car through ``estimator_scenario`` (``car_model`` "perturbed":
+    :class:`CarModelTolerance` defaults, drawn from the run's seed; the paper's method uses
+    no car model). After N passes: the N-th final estimate (the welch methods combine passes
+    1..N; the paper's is the N-th crossing alone; a plug-in's N-th final, whatever it
+    combines); SSI-cov pools the stable poles of passes 1..N. A method other than
+    ``estimator`` that fails is left out, its line added to ``failures`` (if given).
 
-    ``feeds``: the run's estimator variants already fed (shared with :func:`score_channel`
-    and between car models); default: fed here.
+    ``feeds``: the run's methods already fed (shared with :func:`score_channel` and between
+    car models); default: fed here. ``method_settings``: as :func:`score_channel`'s.
 
     Raises:
-        RunError: a pass count above the run's passes, or too few final estimates.
+        RunError: a pass count above the run's passes, or too few final estimates of the
+            estimator.
     """
-    spec = SPECS[channel]
     passes = int(scenario.test_car.passes)
     if any(n > passes or n < 1 for n in pass_counts):
         raise RunError(f"pass counts {list(pass_counts)} outside the run's 1..{passes} passes")
     tolerance = CarModelTolerance() if car_model == "perturbed" else None
     believed = estimator_scenario(scenario, tolerance)
     fed = Feeds(result) if feeds is None else feeds
-    variants = {
-        "estimator": config,
-        "no-cancel": config.replace(cancel_roughness=False),
-        "no-wind": config.replace(wind_compensation=False),
-        # the paper reads the two largest peaks of one crossing's FFT (Fig. 8)
-        "paper": config.replace(method="window", peak_count=2),
-    }
+    settings = method_settings or {}
     out: dict[str, dict[str, dict[str, list[float]]]] = {}
-    for method in (m for m in methods if m in spec.methods):
-        if method == "SSI-cov":
-            poles = pass_poles(result, believed, channel, max(pass_counts))
-            out[method] = {
-                str(n): {
-                    "confirmed_hz": ssi_estimates(np.concatenate(poles[:n])),
-                    "tentative_hz": [],
+    for method in (m for m in methods if scored_here(m, channel)):
+        try:
+            if method == "SSI-cov":
+                poles = pass_poles(result, believed, channel, max(pass_counts))
+                out[method] = {
+                    str(n): {
+                        "confirmed_hz": ssi_estimates(np.concatenate(poles[:n])),
+                        "tentative_hz": [],
+                    }
+                    for n in pass_counts
                 }
-                for n in pass_counts
-            }
+                continue
+            got = fed.get(method, config, believed, car_model, settings.get(method))
+            done = got.finals
+            if len(done) < max(pass_counts):
+                raise RunError(f"{method}: {len(done)} final estimates for {passes} passes")
+        except (PluginError, RunError) as exc:
+            if method == "estimator":
+                raise
+            if failures is not None:
+                failures.setdefault(method, method_failure(exc))
             continue
-        done = fed.get(variants[method], believed, car_model).finals
-        if len(done) < max(pass_counts):
-            raise RunError(f"{method}: {len(done)} final estimates for {passes} passes")
         out[method] = {str(n): _peak_lists(done[n - 1]) for n in pass_counts}
     return out

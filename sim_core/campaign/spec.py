@@ -61,6 +61,8 @@ from sim_core.campaign.errors import CampaignError
 from sim_core.campaign.scoring import CAR_MODELS, METHODS, SPECS
 from sim_core.config import from_mapping, read_document
 from sim_core.errors import ConfigError
+from sim_core.identify import plugin
+from sim_core.identify.plugin import DEFAULT_TIMEOUT_S
 from sim_core.identify.tracker import EstimatorConfig
 from sim_core.scenario import SEED_MAX, Scenario
 
@@ -68,7 +70,15 @@ TOP_KEYS = ("name", "description", "base", "grid", "score", "change")
 #: Grid axes in the order they appear in a run key (the seed comes first).
 AXES = ("speed_kmh", "wind_mps", "passes", "damage", "estimator")
 GRID_KEYS = ("seeds", *AXES)
-SCORE_KEYS = ("channels", "methods", "hit_fraction", "pass_counts", "car_models")
+SCORE_KEYS = (
+    "channels",
+    "methods",
+    "hit_fraction",
+    "pass_counts",
+    "car_models",
+    "method_settings",
+    "timeout_s",
+)
 CHANGE_KEYS = ("reference", "window_fraction")
 DAMAGE_KEYS = ("lost_cables", "seed_offset")
 #: Memory one run holds in the ``vbi campaign`` process and on a Dask scheduler, bytes,
@@ -96,6 +106,8 @@ class RunSpec:
         keep_spectra: keep each pass's averaged spectrum (a ``[change]`` campaign).
         pass_counts: score the peaks after each of these pass counts too (``by_passes``).
         car_models: the estimator's car models for ``pass_counts`` (exact, perturbed).
+        method_settings: a plug-in method's settings, by its name.
+        timeout_s: wall-time limit of each plug-in (not built in) over the run, s.
     """
 
     key: str
@@ -109,6 +121,8 @@ class RunSpec:
     keep_spectra: bool = False
     pass_counts: tuple[int, ...] = ()
     car_models: tuple[str, ...] = ("exact",)
+    method_settings: dict[str, dict[str, Any]] = field(default_factory=dict)
+    timeout_s: float = DEFAULT_TIMEOUT_S
 
     @property
     def run_id(self) -> str:
@@ -139,10 +153,16 @@ class Campaign:
     source: str = ""
     digest: str = field(default="", compare=False)
     fingerprint: dict[str, Any] = field(default_factory=dict, compare=False)
+    #: A plug-in method's channels (the built-ins' are ``SPECS[channel].methods``).
+    plugin_channels: dict[str, tuple[str, ...]] = field(default_factory=dict, compare=False)
 
     def methods_of(self, channel: str) -> tuple[str, ...]:
         """The campaign's methods that ``channel`` has, in the campaign's order."""
-        return tuple(m for m in self.methods if m in SPECS[channel].methods)
+        return tuple(
+            m
+            for m in self.methods
+            if m in SPECS[channel].methods or channel in self.plugin_channels.get(m, ())
+        )
 
 
 def load(path: str | Path, **overrides: Any) -> Campaign:
@@ -200,7 +220,11 @@ def _build(data: Mapping[str, Any], where: str, root: Path) -> Campaign:
     score = _table(data.get("score", {}), where, "score")
     _known(score, SCORE_KEYS, where, "score")
     channels = _choices(score.get("channels", ["lateral"]), tuple(SPECS), where, "score.channels")
-    methods = _choices(score.get("methods", ["estimator"]), METHODS, where, "score.methods")
+    methods, plugin_channels = _methods(score.get("methods", ["estimator"]), where)
+    method_settings = _method_settings(score.get("method_settings"), methods, where)
+    timeout_s = _number(
+        score.get("timeout_s", DEFAULT_TIMEOUT_S), where, "score.timeout_s", low=0.0
+    )
     hit = _number(score.get("hit_fraction", 0.03), where, "score.hit_fraction", low=0.0)
     pass_counts = tuple(
         _integer(v, where, f"score.pass_counts[{i}]", low=1)
@@ -283,10 +307,19 @@ def _build(data: Mapping[str, Any], where: str, root: Path) -> Campaign:
                     keep_spectra=change is not None,
                     pass_counts=pass_counts,
                     car_models=car_models,
+                    method_settings=method_settings,
+                    timeout_s=timeout_s,
                 )
             )
     if not runs:
         raise CampaignError(f"{where}: the grid is empty")
+    for method, served in plugin_channels.items():  # a bad setting fails at load
+        for channel in (c for c in channels if c in served):
+            context = plugin.EstimatorContext.from_scenario(runs[0].scenario, channel)
+            try:
+                plugin.start(method, context, method_settings.get(method, {}))
+            except plugin.PluginError as exc:
+                raise CampaignError(f"{where}: score.method_settings.{method}: {exc}") from None
     keys = [r.key for r in runs]
     if len(set(keys)) != len(keys):
         raise CampaignError(f"{where}: two grid points have the same run key")
@@ -309,6 +342,9 @@ def _build(data: Mapping[str, Any], where: str, root: Path) -> Campaign:
             "hit_fraction": hit,
             "pass_counts": list(pass_counts),
             "car_models": list(car_models),
+            # only when given: the fingerprint of a campaign without plug-ins is unchanged
+            **({"method_settings": method_settings} if method_settings else {}),
+            **({"timeout_s": timeout_s} if "timeout_s" in score else {}),
         },
         "change": None if change is None else dataclasses.asdict(change),
         "runs": {"count": len(keys), "keys_sha1": digest},
@@ -325,7 +361,44 @@ def _build(data: Mapping[str, Any], where: str, root: Path) -> Campaign:
         source=where,
         digest=digest,
         fingerprint=fingerprint,
+        plugin_channels=plugin_channels,
     )
+
+
+def _methods(raw: Any, where: str) -> tuple[tuple[str, ...], dict[str, tuple[str, ...]]]:
+    """``score.methods``: built-ins (:data:`METHODS`) and plug-ins (found now, so that an
+    unknown name fails at load); the methods and each plug-in's channels."""
+    items = _list(raw, where, "score.methods")
+    plugins: dict[str, tuple[str, ...]] = {}
+    for i, item in enumerate(items):
+        if not isinstance(item, str) or not item:
+            raise CampaignError(f"{where}: score.methods[{i}] = {item!r} is not a method name")
+        if item in METHODS:
+            continue
+        try:
+            plugins[item] = plugin.channels_of(plugin.load(item))
+        except plugin.PluginError as exc:
+            raise CampaignError(f"{where}: score.methods[{i}]: {exc}") from None
+    if len(set(items)) != len(items):
+        raise CampaignError(f"{where}: score.methods lists a value twice")
+    return tuple(items), plugins
+
+
+def _method_settings(raw: Any, methods: tuple[str, ...], where: str) -> dict[str, dict[str, Any]]:
+    """``[score.method_settings.NAME]``: a plug-in method's settings (the built-ins take
+    ``grid.estimator``'s)."""
+    named = _named(raw, where, "score.method_settings") if raw is not None else {}
+    for name in named or {}:
+        if name in METHODS:
+            raise CampaignError(
+                f"{where}: score.method_settings.{name}: a built-in method takes its settings "
+                "from grid.estimator"
+            )
+        if name not in methods:
+            raise CampaignError(
+                f"{where}: score.method_settings.{name}: {name!r} is not in score.methods"
+            )
+    return named or {}
 
 
 def _distinct(key: str, items: Any, where: str) -> None:
