@@ -17,6 +17,10 @@ TF2_STAMP := $(VENV)/.vbi-tf2-msgs
 TF2_DIR := ros2_pkgs/tf2_msgs
 TF2_SRC := $(wildcard $(TF2_DIR)/msg/*.msg) $(TF2_DIR)/CMakeLists.txt \
            $(TF2_DIR)/package.xml $(TF2_DIR)/pyproject.toml
+# The worked example of docs/your_estimator.md: a plug-in package of its own, installed
+# editable (pure Python, offline: no dependencies fetched, no build isolation).
+EXAMPLE_STAMP := $(VENV)/.vbi-example-estimator
+EXAMPLE_DIR := examples/external_estimator
 OUT ?= out
 RTF ?= 0
 PYTEST_ARGS ?=
@@ -32,7 +36,7 @@ unexport AMENT_PREFIX_PATH
 .PHONY: setup test test-fast lint demo figures bag bench clean js docker-base docker docker-wheels \
         test-docker
 
-setup: $(SETUP_STAMP) $(IFACE_STAMP) $(TF2_STAMP)
+setup: $(SETUP_STAMP) $(IFACE_STAMP) $(TF2_STAMP) $(EXAMPLE_STAMP)
 
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
@@ -57,6 +61,11 @@ $(TF2_STAMP): $(IFACE_STAMP) $(TF2_SRC)
 	@echo "building $(TF2_DIR) (about 30 s)"
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VPY) -m pip install --quiet \
 	  --disable-pip-version-check --no-build-isolation ./$(TF2_DIR)
+	touch $@
+
+$(EXAMPLE_STAMP): $(SETUP_STAMP) $(EXAMPLE_DIR)/pyproject.toml
+	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation \
+	  -e ./$(EXAMPLE_DIR)
 	touch $@
 
 # Foxglove's own decoding libraries (pinned in tests/js/package-lock.json), for the tests that

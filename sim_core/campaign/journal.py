@@ -52,6 +52,8 @@ def csv_columns(campaign: Campaign) -> list[str]:
                 columns.append(f"{prefix}.estimates_hz")
                 columns += [f"{prefix}.{label}{j + 1}_error" for j in range(2)]
         columns.append(f"{channel}.all_pass_peaks_hz")
+        if campaign.plugin_channels:  # a campaign with plug-ins: the failed methods' lines
+            columns.append(f"{channel}.method_errors")
     return [*columns, "bag", "simulate_s", "wall_s", "worker"]
 
 
@@ -59,7 +61,7 @@ def flatten(row: Mapping[str, Any]) -> dict[str, Any]:
     """A row in the CSV's columns (lists as space-separated values)."""
     out: dict[str, Any] = {}
     for key, value in row.items():
-        if key in PER_CHANNEL:
+        if key in PER_CHANNEL or key == "method_errors":
             continue
         out[key] = _cell(value)
     for channel, modes in row.get("modes_hz", {}).items():
@@ -73,6 +75,8 @@ def flatten(row: Mapping[str, Any]) -> dict[str, Any]:
                 for j, e in enumerate(row["errors"][channel][method][when]):
                     out[f"{prefix}.{label}{j + 1}_error"] = _cell(e)
         out[f"{channel}.all_pass_peaks_hz"] = _cell(row["all_pass_peaks_hz"][channel])
+    for channel, failed in row.get("method_errors", {}).items():
+        out[f"{channel}.method_errors"] = "; ".join(f"{m}: {line}" for m, line in failed.items())
     return out
 
 

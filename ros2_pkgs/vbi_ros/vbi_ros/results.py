@@ -10,11 +10,13 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from vbi_interfaces.msg import ModalFrequencies
 
+    from sim_core.identify.plugin import PluginEstimate
     from sim_core.identify.tracker import Estimate
 
 
-def estimate_dict(estimate: Estimate) -> dict[str, Any]:
-    """An estimate as JSON-ready data."""
+def estimate_dict(estimate: Estimate | PluginEstimate) -> dict[str, Any]:
+    """An estimate (the engine's or a plug-in's) as JSON-ready data; a measure a plug-in
+    did not give is null."""
     # Imported here: conversions loads the message packages, and ``vbi --help`` imports
     # this module (through ``vbi launch``).
     from vbi_ros.conversions import NS_PER_S
@@ -22,7 +24,12 @@ def estimate_dict(estimate: Estimate) -> dict[str, Any]:
     return {
         "pass_index": estimate.pass_index,
         "final": estimate.final,
-        "window_start_s": estimate.window_start_ns / NS_PER_S,
+        "window_start_s": (
+            estimate.window_end_ns
+            if estimate.window_start_ns is None
+            else estimate.window_start_ns
+        )
+        / NS_PER_S,
         "window_end_s": estimate.window_end_ns / NS_PER_S,
         "window_length_s": estimate.window_length_s,
         "sample_rate_hz": estimate.sample_rate_hz,

@@ -17,7 +17,10 @@ summary (per grid cell: median and 10-90 % range of each error, detection rate; 
 to ``DIR/errors_CHANNEL.png``.
 
 JSON (``--json``): ``{"campaign", "source", "out", "runs", "finished", "failed",
-"skipped", "wall_s", "workers", "summary": [...], "change": [...], "figures": [...]}``.
+"skipped", "wall_s", "workers", "summary": [...], "change": [...], "figures": [...],
+"method_errors": [{"key", "channel", "method", "error"}]}``: ``method_errors`` lists each
+method (other than ``estimator``) that failed on a run, which the run's row holds too
+(``method_errors``; the run's other methods kept their results).
 """
 
 from __future__ import annotations
@@ -306,6 +309,12 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     changes = change_summary(campaign, done.rows, done.spectra)
     drawn = figures(campaign, done.rows, out) if done.rows else []
     failures = [r for r in done.rows.values() if r.get("status") != "ok"]
+    method_errors = [
+        {"key": r["key"], "channel": channel, "method": method, "error": line}
+        for r in done.rows.values()
+        for channel, failed in r.get("method_errors", {}).items()
+        for method, line in failed.items()
+    ]
     where = f"scheduler {args.scheduler}" if args.scheduler else f"{args.workers} local workers"
     lines = [
         f"campaign {campaign.name} ({campaign.source}): {len(done.rows)} of "
@@ -314,6 +323,10 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         *format_summary(campaign, entries),
         *format_change(campaign, changes),
         *(f"  failed: {r['key']}: {r['error']}" for r in failures),
+        *(
+            f"  method failed: {e['key']}: {e['channel']} {e['method']}: {e['error']}"
+            for e in method_errors
+        ),
         *(f"  figure: {path}" for path in drawn),
     ]
     data = {
@@ -329,5 +342,6 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         "summary": [{k: _finite(v) for k, v in e.items()} for e in entries],
         "change": [{k: _finite(v) for k, v in e.items() if k != "rows"} for e in changes],
         "figures": drawn,
+        "method_errors": method_errors,
     }
     return CommandResult(data=data, text="\n".join(lines))

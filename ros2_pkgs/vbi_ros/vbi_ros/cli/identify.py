@@ -13,6 +13,12 @@ its label, the error), confirmed ones without such a mode are ``unmatched``, and
 are ``tentative``, with no mode and no error; without ``/bridge/modes`` in the bag every
 confirmed peak is ``unmatched``. The lateral channel uses the bag's ``/vehicle/anemometer``
 when it has it (the wind compensation).
+
+``--estimator NAME`` runs another estimator of the plug-in interface (``vbi estimators``
+lists them; :mod:`sim_core.identify.plugin`): a built-in variant with the same ``--set``
+fields, or a plug-in, whose ``--set KEY=VALUE`` are its own settings (YAML values; ``--set
+channel=...`` or ``--channel`` chooses the channel). The JSON then says ``"estimator":
+NAME`` and ``config`` holds the plug-in's settings.
 """
 
 from __future__ import annotations
@@ -47,6 +53,57 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """``BAG``, the topics, and ``--set`` overrides of the estimator settings."""
     parser.add_argument("bag", metavar="BAG", help="bag directory, .mcap or .db3 file")
     add_estimator_arguments(parser)
+    add_plugin_argument(parser)
+
+
+def add_plugin_argument(parser: argparse.ArgumentParser) -> None:
+    """``--estimator NAME``: which estimator of the plug-in interface runs."""
+    parser.add_argument(
+        "--estimator",
+        default="estimator",
+        metavar="NAME",
+        help="estimator to run: a built-in or an installed plug-in (vbi estimators), or "
+        "module:attribute (default estimator)",
+    )
+
+
+def parse_settings(overrides: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` items as a plug-in's settings (YAML values)."""
+    import yaml
+
+    parsed: dict[str, Any] = {}
+    for item in overrides:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise CliError(f"--set {item}: expected KEY=VALUE")
+        try:
+            parsed[key] = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            problem = getattr(exc, "problem", None) or type(exc).__name__
+            raise CliError(f"--set {item}: {text!r} is not a value ({problem})") from None
+    return parsed
+
+
+def method_and_settings(
+    name: str, scenario: Any, overrides: list[str], channel: str
+) -> tuple[EstimatorConfig, dict[str, Any] | None]:
+    """The config (channel and deck; a built-in's settings) and a plug-in's settings (None
+    for a built-in) of ``--estimator NAME`` and its ``--set`` items.
+
+    Raises:
+        CliError: an unknown estimator (one line listing the known ones), a bad setting.
+    """
+    from sim_core.identify.plugin import BUILTINS
+    from sim_core.identify.tracker import EstimatorConfig
+    from vbi_ros.cli.estimators import factory
+
+    if name in BUILTINS:
+        return estimator_config(scenario, overrides, channel), None
+    factory(name)
+    settings = parse_settings(overrides)
+    chosen = str(settings.pop("channel", channel))
+    config = EstimatorConfig.for_channel(chosen, bridge_end_m=float(scenario.deck_length_m))
+    return config, settings
 
 
 def add_estimator_arguments(parser: argparse.ArgumentParser) -> None:
@@ -100,7 +157,11 @@ def estimator_config(
 
 
 def identify_bag(
-    reader: BagReader, config: EstimatorConfig, args: argparse.Namespace, scenario: Any
+    reader: BagReader,
+    config: EstimatorConfig,
+    args: argparse.Namespace,
+    scenario: Any,
+    settings: dict[str, Any] | None = None,
 ) -> IdentifyResult:
     """:func:`~vbi_ros.bag.identify.identify` on the topics that the command line names.
 
@@ -121,6 +182,8 @@ def identify_bag(
         imu_topic=args.imu_topic,
         odometry_topic=args.odom_topic,
         scenario=scenario,
+        method=getattr(args, "estimator", "estimator"),
+        settings=settings,
     )
 
 
@@ -129,10 +192,10 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     from vbi_ros.bag.reader import BagReader
     from vbi_ros.results import classification_lines, classify_against_modes, estimate_dict
 
-    config = estimator_config(scenario, args.set, args.channel)
+    config, settings = method_and_settings(args.estimator, scenario, args.set, args.channel)
     reader = BagReader(args.bag)
     warnings = list(reader.warnings)
-    found = identify_bag(reader, config, args, scenario)
+    found = identify_bag(reader, config, args, scenario, settings)
     best = found.result
     if best is None:
         warnings.append(
@@ -147,8 +210,9 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     )
     data = {
         "bag": str(reader.path),
+        "estimator": args.estimator,
         "channel": config.channel,
-        "config": dataclasses.asdict(config),
+        "config": dataclasses.asdict(config) if settings is None else settings,
         "imu_samples": found.imu_samples,
         "odometry_samples": found.odometry_samples,
         "anemometer_samples": found.anemometer_samples,
@@ -167,7 +231,9 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     ]
     if best is not None:
         kind = "final" if best.final else "last (crossing not finished)"
-        if config.method == "welch":
+        if settings is not None:
+            span = f"{args.estimator}, {best.passes_combined} pass(es)"
+        elif config.method == "welch":
             removed = ""
             if config.removes_vehicle:
                 cancelled = config.channel == "vertical" and config.cancel_roughness
@@ -187,7 +253,8 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         )
         for peak in best.peaks:
             mark = "*" if peak.confirmed else " "
-            lines.append(f" {mark}{peak.frequency_hz:8.4f} Hz  snr {peak.snr_db:5.1f} dB")
+            snr = f"  snr {peak.snr_db:5.1f} dB" if peak.snr_db is not None else ""
+            lines.append(f" {mark}{peak.frequency_hz:8.4f} Hz{snr}")
         if found.modes:
             lines.append("against the modes of /bridge/modes:")
             lines += classification_lines(identification)

@@ -19,6 +19,13 @@ then wall time (without it, the graph runs until Ctrl-C), and a line on stderr s
 node that had to be killed at the stop fails the command; if the bag was not closed, it is
 salvaged into ``<DIR>_reindexed`` (:func:`vbi_ros.bag.recover.reindex`) and reported as
 incomplete. SIGHUP stops the graph as SIGINT and SIGTERM do.
+
+``--estimator NAME`` makes every estimator node host that estimator of the plug-in
+interface (its ``estimator`` parameter; ``vbi estimators`` lists them), and ``--set
+KEY=VALUE`` gives the estimator nodes a setting (a built-in's: a field of
+``EstimatorConfig``; a plug-in's: its own), after ``--params`` and the launch file's. The
+node publishes the estimates on its topic (``/estimator/lateral_frequencies``, or the
+vertical one), which the recorder records.
 """
 
 from __future__ import annotations
@@ -80,6 +87,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--record", metavar="DIR", help="record every topic to this bag")
     add_record_arguments(parser)
     parser.add_argument("--params", metavar="FILE", help="ROS parameter file for the nodes")
+    parser.add_argument(
+        "--estimator",
+        metavar="NAME",
+        help="the estimator the estimator nodes host: a built-in or an installed plug-in "
+        "(vbi estimators), or module:attribute (default estimator)",
+    )
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a setting of the estimator nodes' estimator (a built-in's: EstimatorConfig fields)",
+    )
     parser.add_argument(
         "--launch", metavar="FILE", help="launch description (launch_ros YAML) to run instead"
     )
@@ -292,6 +312,7 @@ def _check_arguments(args: argparse.Namespace) -> None:
     port = getattr(args, "foxglove_port", None)
     if port is not None and not 0 <= port <= 65535:
         raise CliError(f"--foxglove-port {port}: a port is 0 (a free one) to 65535")
+    estimator_parameters(args)  # an unknown estimator or a bad setting fails here
     for option in ("params", "launch"):
         value = getattr(args, option)
         if value and Path(value).is_dir():
@@ -315,11 +336,12 @@ def build_graph(
     own defaults (the simulator waits for the estimator's, recorder's and wind node's
     subscriptions to its topics; the estimator writes its result where the command reads it), then
     ``--params FILE``, then the flags ``--real-time-factor``, ``--duration``, ``--record``
-    and its recording options.
+    and its recording options, ``--estimator`` and ``--set``.
     """
     from vbi_ros.launcher import NodeSpec, load_description
 
     recording = record_parameters(args)
+    estimator = estimator_parameters(args)
     common: dict[str, Any] = {"scenario": _scenario_source(args)}
     if args.seed is not None:
         common["seed"] = int(args.seed)
@@ -406,9 +428,43 @@ def build_graph(
             spec.executable == "foxglove_node" and getattr(args, "foxglove_port", None) is not None
         ):
             extra["port"] = int(args.foxglove_port)
+        elif spec.executable == "estimator_node":
+            extra.update(estimator)
         if extra:
             values[spec.name] = extra
     return specs, values
+
+
+def estimator_parameters(args: argparse.Namespace) -> dict[str, Any]:
+    """The estimator nodes' parameters of ``--estimator`` and ``--set``.
+
+    Raises:
+        CliError: an unknown estimator (one line listing the known ones), a ``--set`` that
+            is not KEY=VALUE, or (a built-in) not a field of ``EstimatorConfig``.
+    """
+    import typing
+
+    from sim_core.identify.plugin import BUILTINS
+    from sim_core.identify.tracker import EstimatorConfig
+    from vbi_ros.cli.estimators import factory
+    from vbi_ros.cli.identify import parse_settings
+
+    name = getattr(args, "estimator", None)
+    settings = parse_settings(getattr(args, "set", None) or [])
+    if name is not None:
+        factory(name)
+    if name is None or name in BUILTINS:
+        hints = typing.get_type_hints(EstimatorConfig)
+        fields = {f.name for f in dataclasses.fields(EstimatorConfig)}
+        for key, value in settings.items():
+            if key not in fields:
+                raise CliError(
+                    f"--set {key}: not a setting of the built-in estimator (fields of "
+                    f"EstimatorConfig: {', '.join(sorted(fields))})"
+                )
+            if hints[key] is float and isinstance(value, int) and not isinstance(value, bool):
+                settings[key] = float(value)  # a ROS double parameter refuses an integer
+    return {**({"estimator": name} if name is not None else {}), **settings}
 
 
 def vertical_result_file(result_file: Path) -> Path:

@@ -32,6 +32,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "topic": ("vbi_ros.cli.topic", "list, echo and measure the rate of the live graph's topics"),
     "param": ("vbi_ros.cli.param", "get, set and list a live node's parameters"),
     "campaign": ("vbi_ros.cli.campaign", "Monte Carlo campaign of offline runs on Dask"),
+    "estimators": ("vbi_ros.cli.estimators", "list the frequency estimators installed"),
 }
 
 EXIT_BAD_INPUT = 2

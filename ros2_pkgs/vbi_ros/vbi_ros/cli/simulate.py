@@ -45,7 +45,13 @@ channel holds ``band_hz``, the largest ``peaks`` of its raw on-bridge amplitude 
 the matching kind with the ``relative_error`` when it lies within 5 %, else null) and the
 model's frequencies in the band (``model_hz``). A single crossing lasts ``T = L / v``: its
 spectrum resolves ``1 / T`` and a mode seen by the moving car splits into ``f +- v / (2 L)``
-(``crossing_blur_hz``)."""
+(``crossing_blur_hz``).
+
+``--estimator NAME`` identifies the record with another estimator of the plug-in interface
+(``vbi estimators``; :mod:`sim_core.identify.plugin`), fed the record block by block as the
+graph would deliver it (:func:`~sim_core.identify.plugin.record_blocks`); ``--set
+KEY=VALUE`` gives its settings (a built-in's: fields of ``EstimatorConfig`` over the
+defaults above; ``channel`` chooses the IMU channel). ``estimator.name`` says which ran."""
 
 from __future__ import annotations
 
@@ -80,6 +86,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="directory for vehicle.npz (default simulate_out)",
     )
     parser.add_argument("--force", action="store_true", help="replace an existing DIR/vehicle.npz")
+    parser.add_argument(
+        "--estimator",
+        default="estimator",
+        metavar="NAME",
+        help="estimator that identifies the record: a built-in or an installed plug-in "
+        "(vbi estimators), or module:attribute (default estimator)",
+    )
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a setting of the estimator (a built-in's: fields of EstimatorConfig)",
+    )
 
 
 def crossing(args: argparse.Namespace, scenario: Any, progress: Progress) -> CrossingResult:
@@ -120,14 +140,56 @@ def summary(result: CrossingResult) -> dict[str, Any]:
     return spectral_summary(result)
 
 
-def estimator_summary(result: CrossingResult, scenario: Any) -> dict[str, Any]:
-    """What the estimator node would report on this record (its default settings): every
-    pass's final estimate, the last one, and its errors against the modes of its channel."""
-    from sim_core.vbi.simulate import default_estimator_config, estimate_crossing
+def estimator_summary(
+    result: CrossingResult,
+    scenario: Any,
+    name: str = "estimator",
+    overrides: list[str] | None = None,
+) -> dict[str, Any]:
+    """What the estimator node would report on this record (the built-in with its default
+    settings, or ``name`` with ``overrides``): every pass's final estimate, the last one, and
+    its errors against the modes of its channel.
+
+    Raises:
+        CliError: an unknown estimator or a bad setting.
+        PluginError: the plug-in failed on the record.
+    """
+    from dataclasses import replace
+
+    from sim_core.config import from_mapping
+    from sim_core.identify import plugin
+    from sim_core.vbi.simulate import default_estimator_config
+    from vbi_ros.cli.estimators import factory
+    from vbi_ros.cli.identify import parse_settings
     from vbi_ros.results import classify_against_modes, estimate_dict
 
     config = default_estimator_config(result, scenario)
-    estimates = estimate_crossing(result, scenario, config)
+    factory(name)
+    settings = parse_settings(overrides or [])
+    channel = str(settings.pop("channel", config.channel))
+    builtin = name in plugin.BUILTINS
+    if builtin:
+        if channel != config.channel:  # that channel's defaults (EstimatorConfig.vertical)
+            config = config.for_channel(
+                channel, bridge_end_m=config.bridge_end_m, remove_vehicle=config.remove_vehicle
+            )
+        config = from_mapping(
+            type(config), {**config.to_dict(), **settings, "channel": channel}, where="--set"
+        )
+        given: dict[str, Any] = config.to_dict()
+        label = config.method + (", car removed" if config.removes_vehicle else "")
+    else:
+        config = config.replace(channel=channel)
+        given = settings
+        label = name
+    context = replace(
+        plugin.EstimatorContext.from_scenario(scenario, channel),
+        bridge_start_m=config.bridge_start_m,
+        bridge_end_m=config.bridge_end_m,
+    )
+    _, estimates = plugin.run_estimator(
+        name, context, given, plugin.record_blocks(result), timeout_s=None
+    )
     finals = [e for e in estimates if e.final]
     last = finals[-1] if finals else None
     modes = [
@@ -137,12 +199,14 @@ def estimator_summary(result: CrossingResult, scenario: Any) -> dict[str, Any]:
         )
     ]
     return {
-        "method": config.method + (", car removed" if config.removes_vehicle else ""),
+        "name": name,
+        "channel": channel,
+        "method": label,
         "finals": [estimate_dict(e) for e in finals],
         "final": estimate_dict(last) if last is not None else None,
         "wind_compensated": bool(last.wind_compensated) if last is not None else False,
         "identification": classify_against_modes(
-            estimate_dict(last)["peaks"] if last is not None else [], modes, "lateral"
+            estimate_dict(last)["peaks"] if last is not None else [], modes, channel
         ),
     }
 
@@ -155,6 +219,9 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
 
     out = _output_dir(args.out)
     refuse_overwrite(out / "vehicle.npz", "--out", args.force)
+    from vbi_ros.cli.estimators import factory
+
+    factory(args.estimator)  # an unknown name fails before the simulation
     result = crossing(args, scenario, progress)
     with_displacements = scenario.bridge.kind in DISPLACEMENT_BRIDGES
     try:
@@ -181,8 +248,8 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         "yaw_rate_rms_rps": result.yaw_rate_rms_rps,
     }
     data.update(summary(result))
-    progress.note("identifying the record with the estimator node's defaults")
-    data["estimator"] = estimator_summary(result, scenario)
+    progress.note(f"identifying the record with {args.estimator}")
+    data["estimator"] = estimator_summary(result, scenario, args.estimator, args.set)
     lines = [
         f"{scenario.name}: {data['steps']} steps ({simulated:g} s simulated) in "
         f"{result.wall_s:.1f} s, {data['iterations']['mean']:.2f} vehicle solves per step "
