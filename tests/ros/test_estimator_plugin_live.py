@@ -14,6 +14,7 @@ import pytest
 from vbi_ros import names
 from vbi_ros.bag import BagReader
 
+from tests.conftest import REPO
 from tests.ros.conftest import Watched
 from tests.test_estimator_plugins import run
 
@@ -67,3 +68,30 @@ def test_launch_hosts_the_example_live_and_records_its_estimates(
     assert [p.status == p.STATUS_CONFIRMED for p in live.peaks] == [
         p["confirmed"] for p in final["peaks"]
     ]
+
+
+@pytest.mark.slow  # about 15 s, as above
+def test_a_plugin_that_raises_live_is_stopped_with_one_line_and_the_graph_runs_on(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    env = {**ros_env, "PYTHONPATH": str(REPO)}  # tests.plugin_cases
+    launch = Watched(
+        [
+            *("-m", "vbi_ros.cli.main", "launch", "--preset", "yang2004"),
+            *("--real-time-factor", "0", "--duration", "3", "--json"),
+            *("--nodes", "wind,simulator,estimator_vertical"),
+            *("--estimator", "tests.plugin_cases:Raising"),
+        ],
+        env,
+    )
+    try:
+        assert launch.exit_code("vbi launch") == 0, "\n".join(launch.lines[-40:])
+    finally:
+        launch.stop()
+    failed = [line for line in launch.lines if "raised ZeroDivisionError" in line]
+    assert len(failed) == 1, "\n".join(launch.lines[-40:])
+    assert "estimator 'tests.plugin_cases:Raising'" in failed[0]
+    assert failed[0].endswith("division by zero; estimator stopped")
+    summary = json.loads(next(line for line in launch.lines if line.startswith("{")))
+    assert summary["reason"] == "simulator finished"
+    assert summary["exit_codes"]["estimator_vertical"] == 0
