@@ -20,6 +20,7 @@ SUBCOMMANDS = (
     "compare",
     "info",
     "plot",
+    "estimators",
 )
 
 

@@ -63,6 +63,8 @@ from sim_core.identify.plugin import (
     EstimatorContext,
     PluginError,
     builtin_config,
+    channels_of,
+    load,
     record_blocks,
     run_estimator,
 )
@@ -332,8 +334,13 @@ class ChannelScore:
 
 def scored_here(method: str, channel: str) -> bool:
     """Whether ``method`` is scored on ``channel``: a built-in the channel has, or a
-    plug-in (it refuses a channel it does not serve, as a method error)."""
-    return method in SPECS[channel].methods or method not in METHODS
+    plug-in that serves it (one that cannot be loaded is, and fails as a method error)."""
+    if method in METHODS:
+        return method in SPECS[channel].methods
+    try:
+        return channel in channels_of(load(method))
+    except PluginError:
+        return True
 
 
 def method_failure(exc: BaseException) -> str:

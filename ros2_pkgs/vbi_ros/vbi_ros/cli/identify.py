@@ -93,12 +93,12 @@ def method_and_settings(
     Raises:
         CliError: an unknown estimator (one line listing the known ones), a bad setting.
     """
-    from sim_core.identify.plugin import BUILTINS
+    from sim_core.identify.plugin import BUILTINS, builtin_config
     from sim_core.identify.tracker import EstimatorConfig
     from vbi_ros.cli.estimators import factory
 
-    if name in BUILTINS:
-        return estimator_config(scenario, overrides, channel), None
+    if name in BUILTINS:  # the variant's own fields (paper: method window) in its config
+        return builtin_config(name, estimator_config(scenario, overrides, channel)), None
     factory(name)
     settings = parse_settings(overrides)
     chosen = str(settings.pop("channel", channel))

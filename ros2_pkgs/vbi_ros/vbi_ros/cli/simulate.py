@@ -177,7 +177,8 @@ def estimator_summary(
             type(config), {**config.to_dict(), **settings, "channel": channel}, where="--set"
         )
         given: dict[str, Any] = config.to_dict()
-        label = config.method + (", car removed" if config.removes_vehicle else "")
+        effective = plugin.builtin_config(name, config)  # paper: method window
+        label = effective.method + (", car removed" if effective.removes_vehicle else "")
     else:
         config = config.replace(channel=channel)
         given = settings
