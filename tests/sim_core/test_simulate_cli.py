@@ -50,6 +50,8 @@ def test_yang2004_writes_the_documented_npz_and_json(
     assert data["lateral"]["peaks"] == []  # the sprung mass has no lateral DOF
     # 2.5 s on the deck, under the estimator's 10 s minimum; no sway DOF to remove.
     assert data["estimator"] == {
+        "name": "estimator",
+        "channel": "lateral",
         "method": "welch",
         "finals": [],
         "final": None,

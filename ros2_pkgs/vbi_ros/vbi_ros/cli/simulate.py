@@ -28,24 +28,25 @@ test car and IMU; the iteration-based wind/VBI solver) and writes ``DIR/vehicle.
 * for ``yang2004`` also ``u_vehicle_m`` (body vertical displacement from its static state)
   and ``u_contact_m`` (deck deflection under the wheel), to compare with eq. 3.
 
-JSON (``--json``): ``{"scenario", "seed", "duration_s", "steps", "wall_s",
-"real_time_factor", "iterations": {"mean", "max"}, "n_traffic_vehicles", "basis", "out",
-"sdlp_m", "yaw_rate_rms_rps", "on_bridge_s", "resolution_hz", "crossing_blur_hz", "lateral":
-{...}, "vertical": {...}, "estimator": {"method", "finals", "final", "wind_compensated",
-"identification"}}``; ``sdlp_m`` is the standard deviation of ``lateral_offset_m`` and
-``yaw_rate_rms_rps`` the true yaw rate's RMS over the run; ``estimator`` is what the
-estimator node makes of the record with its defaults (welch, the car and its wind load
-removed, every pass combined: :func:`sim_core.vbi.simulate.estimate_crossing`; ``final`` is
-null when the car spent less than ``min_window_s`` on the deck); ``identification`` splits
-the final's peaks (:func:`vbi_ros.results.classify_against_modes`): ``identified``
-(confirmed, a lateral mode within 5 %: the mode, its label and the error), ``unmatched``
-(confirmed, no mode within 5 %) and ``tentative`` (not confirmed: no mode, no error). Each
-channel holds ``band_hz``, the largest ``peaks`` of its raw on-bridge amplitude spectrum
-(the paper's single FFT: ``frequency_hz``, ``amplitude``, and the nearest ``model_hz`` of
-the matching kind with the ``relative_error`` when it lies within 5 %, else null) and the
-model's frequencies in the band (``model_hz``). A single crossing lasts ``T = L / v``: its
-spectrum resolves ``1 / T`` and a mode seen by the moving car splits into ``f +- v / (2 L)``
-(``crossing_blur_hz``).
+JSON (``--json``): ``{"scenario", "seed", "duration_s", "steps", "wall_s", "real_time_factor",
+"iterations": {"mean", "max"}, "n_traffic_vehicles", "basis", "out", "sdlp_m",
+"yaw_rate_rms_rps", "on_bridge_s", "resolution_hz", "crossing_blur_hz", "lateral": {...},
+"vertical": {...}, "estimator": {"name", "channel", "method", "finals", "final",
+"wind_compensated", "identification"}}``; ``sdlp_m`` is the standard deviation of
+``lateral_offset_m`` and ``yaw_rate_rms_rps`` the true yaw rate's RMS over the run;
+``estimator`` is what the estimator node makes of the record with its defaults (welch, the car
+and its wind load removed, every pass combined, as
+:func:`sim_core.vbi.simulate.estimate_crossing`; ``name`` and ``channel`` say which estimator
+and channel, see ``--estimator`` below); ``final`` is null when the car spent less than
+``min_window_s`` on the deck); ``identification`` splits the final's peaks
+(:func:`vbi_ros.results.classify_against_modes`): ``identified`` (confirmed, a lateral mode
+within 5 %: the mode, its label and the error), ``unmatched`` (confirmed, no mode within 5 %)
+and ``tentative`` (not confirmed: no mode, no error). Each channel holds ``band_hz``, the
+largest ``peaks`` of its raw on-bridge amplitude spectrum (the paper's single FFT:
+``frequency_hz``, ``amplitude``, and the nearest ``model_hz`` of the matching kind with the
+``relative_error`` when it lies within 5 %, else null) and the model's frequencies in the band
+(``model_hz``). A single crossing lasts ``T = L / v``: its spectrum resolves ``1 / T`` and a
+mode seen by the moving car splits into ``f +- v / (2 L)`` (``crossing_blur_hz``).
 
 ``--estimator NAME`` identifies the record with another estimator of the plug-in interface
 (``vbi estimators``; :mod:`sim_core.identify.plugin`), fed the record block by block as the
