@@ -62,6 +62,8 @@ import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 from sim_core.campaign import Campaign, load  # noqa: E402
+from sim_core.campaign.leaderboard import PassStats, StatKey, pass_statistics  # noqa: E402
+from sim_core.campaign.metrics import percentile  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_estimator_channels import run_on_dask, ssi_checked  # noqa: E402
@@ -115,62 +117,11 @@ def lateral_modes_hz(band_hz: tuple[float, float] = (0.3, 2.0)) -> NDArray[np.fl
     return lateral[(lateral >= band_hz[0]) & (lateral <= band_hz[1])]
 
 
-def peaks_of(row: Row, model: str, method: str, n: int) -> tuple[list[float], list[float]]:
-    """(confirmed, tentative) peak frequencies of one run after ``n`` passes, Hz."""
-    cell = row["by_passes"]["lateral"][model][method][str(n)]
-    return list(cell["confirmed_hz"]), list(cell["tentative_hz"])
-
-
-def mode_error(confirmed: list[float], tentative: list[float], mode_hz: float) -> float:
-    """Relative error of the peak nearest ``mode_hz`` (any status); inf without peaks."""
-    found = np.asarray(confirmed + tentative, dtype=np.float64)
-    if found.size == 0:
-        return float("inf")
-    return float(np.min(np.abs(found - mode_hz)) / mode_hz)
-
-
-def detected(confirmed: list[float], mode_hz: float) -> bool:
-    """A confirmed peak within :data:`DETECT_FRACTION` of the mode."""
-    return any(abs(f - mode_hz) <= DETECT_FRACTION * mode_hz for f in confirmed)
-
-
-def false_confirmation(confirmed: list[float], lateral_hz: NDArray[np.float64]) -> bool:
-    """A confirmed peak with no lateral mode within :data:`DETECT_FRACTION`."""
-    return any(
-        lateral_hz.size == 0 or np.min(np.abs(lateral_hz - f)) > DETECT_FRACTION * f
-        for f in confirmed
-    )
-
-
-def statistics(
-    rows: Sequence[Row], lateral_hz: NDArray[np.float64]
-) -> dict[tuple[str, str, int], dict[str, Any]]:
-    """(model, method, N) -> per mode errors, detections and the false-confirmation share."""
-    ok = [r for r in rows if r["status"] == "ok" and "by_passes" in r]
-    out: dict[tuple[str, str, int], dict[str, Any]] = {}
-    if not ok:
-        return out
-    sample = ok[0]["by_passes"]["lateral"]
-    for model in (m for m in MODELS if m in sample):
-        for method in (m for m in METHODS if m in sample[model]):
-            for key in sample[model][method]:
-                n = int(key)
-                errors = np.zeros((len(ok), 2))
-                hits = np.zeros((len(ok), 2), dtype=bool)
-                false = np.zeros(len(ok), dtype=bool)
-                for i, row in enumerate(ok):
-                    confirmed, tentative = peaks_of(row, model, method, n)
-                    for j, mode in enumerate(row["modes_hz"]["lateral"][:2]):
-                        errors[i, j] = mode_error(confirmed, tentative, mode)
-                        hits[i, j] = detected(confirmed, mode)
-                    false[i] = false_confirmation(confirmed, lateral_hz)
-                out[(model, method, n)] = {"errors": errors, "hits": hits, "false": false}
-    return out
-
-
-def percentile(values: NDArray[np.float64], q: float) -> float:
-    """``q``-th percentile, infinite values counted as the largest."""
-    return float(np.percentile(np.where(np.isfinite(values), values, 1e9), q))
+def statistics(rows: Sequence[Row], lateral_hz: NDArray[np.float64]) -> dict[StatKey, PassStats]:
+    """(model, method, N) -> per mode errors, detections and the false-confirmation share
+    (:func:`sim_core.campaign.leaderboard.pass_statistics`, what ``report.html`` shows),
+    with every lateral mode of the model in the band as the truth of a false confirmation."""
+    return pass_statistics(rows, "lateral", DETECT_FRACTION, lambda row: list(lateral_hz))
 
 
 def pct(value: float) -> str:
@@ -178,7 +129,7 @@ def pct(value: float) -> str:
     return f"{100 * value:6.2f}%" if value < 1e8 else "     - "
 
 
-def report(stats: Mapping[tuple[str, str, int], Mapping[str, Any]], seeds: int) -> list[str]:
+def report(stats: Mapping[StatKey, PassStats], seeds: int) -> list[str]:
     """The tables (one per car model) and the acceptance lines."""
     lines = []
     for model in MODELS:
@@ -201,45 +152,45 @@ def report(stats: Mapping[tuple[str, str, int], Mapping[str, Any]], seeds: int) 
             s = stats[key]
             text = f"{key[1]:10s} {key[2]:6d} |"
             for j in range(2):
-                e = s["errors"][:, j]
+                e = s.errors[:, j]
                 text += (
                     f" {pct(percentile(e, 50)):>9s} {pct(percentile(e, 10))}-"
-                    f"{pct(percentile(e, 90))} {100 * np.mean(s['hits'][:, j]):3.0f}% |"
+                    f"{pct(percentile(e, 90))} {100 * np.mean(s.hits[:, j]):3.0f}% |"
                 )
-            text += f" {100 * np.mean(s['false']):4.0f}%"
+            text += f" {100 * np.mean(s.false):4.0f}%"
             lines.append(text)
     lines.append("")
     lines += acceptance(stats)
     return lines
 
 
-def acceptance(stats: Mapping[tuple[str, str, int], Mapping[str, Any]]) -> list[str]:
+def acceptance(stats: Mapping[StatKey, PassStats]) -> list[str]:
     """Issue #17's targets on the perturbed model, each met or not, from the tables."""
     lines = []
 
-    def get(n: int) -> Mapping[str, Any] | None:
+    def get(n: int) -> PassStats | None:
         return stats.get(("perturbed", "estimator", n))
 
     checks: list[tuple[int, str, Any]] = [
         (
             1,
             "L1 median error after 1 pass <= 1.5 %",
-            lambda s: percentile(s["errors"][:, 0], 50) <= 0.015,
+            lambda s: percentile(s.errors[:, 0], 50) <= 0.015,
         ),
         (
             5,
             "L1 median error after 5 passes <= 0.5 %",
-            lambda s: percentile(s["errors"][:, 0], 50) <= 0.005,
+            lambda s: percentile(s.errors[:, 0], 50) <= 0.005,
         ),
         (
             10,
             "L2 detected in >= 80 % of seeds after 10 passes",
-            lambda s: np.mean(s["hits"][:, 1]) >= 0.8,
+            lambda s: np.mean(s.hits[:, 1]) >= 0.8,
         ),
         (
             10,
             "L2 median error after 10 passes <= 2 %",
-            lambda s: percentile(s["errors"][:, 1], 50) <= 0.02,
+            lambda s: percentile(s.errors[:, 1], 50) <= 0.02,
         ),
     ]
     for n, text, test in checks:
@@ -249,11 +200,7 @@ def acceptance(stats: Mapping[tuple[str, str, int], Mapping[str, Any]]) -> list[
             + ("not measured (too few passes)" if s is None else ("met" if test(s) else "NOT met"))
         )
     worst = max(
-        (
-            float(np.mean(s["false"]))
-            for k, s in stats.items()
-            if k[:2] == ("perturbed", "estimator")
-        ),
+        (float(np.mean(s.false)) for k, s in stats.items() if k[:2] == ("perturbed", "estimator")),
         default=None,
     )
     if worst is not None:
@@ -265,7 +212,7 @@ def acceptance(stats: Mapping[tuple[str, str, int], Mapping[str, Any]]) -> list[
 
 
 def figure(
-    stats: Mapping[tuple[str, str, int], Mapping[str, Any]],
+    stats: Mapping[StatKey, PassStats],
     seeds: int,
     path: Path,
     *,
@@ -288,7 +235,7 @@ def figure(
                 if not keys:
                     continue
                 n = np.array([k[2] for k in keys])
-                e = [stats[k]["errors"][:, j] for k in keys]
+                e = [stats[k].errors[:, j] for k in keys]
                 median = np.array([percentile(x, 50) for x in e])
                 name = f"{method} ({model})"
                 err_ax.plot(
@@ -309,7 +256,7 @@ def figure(
                         color=colours[method],
                         alpha=0.12,
                     )
-                det = [100 * np.mean(stats[k]["hits"][:, j]) for k in keys]
+                det = [100 * np.mean(stats[k].hits[:, j]) for k in keys]
                 det_ax.plot(n, det, style, marker="o", color=colours[method], label=name)
         for count, target in targets[j].items():
             err_ax.plot([count], [100 * target], "k*", ms=12)

@@ -19,6 +19,7 @@ import pytest
 from sim_core.campaign import CampaignError, load, scoring
 from sim_core.campaign.execute import csv_columns, read_rows
 from sim_core.campaign.run import VOLATILE, execute_run
+from sim_core.scenario import load as load_scenario
 from tests.test_cli import VBI, assert_one_line_error
 
 TINY = """
@@ -71,6 +72,11 @@ def run_vbi(*args: str, timeout: float = 600.0) -> subprocess.CompletedProcess[s
     return subprocess.run(
         [VBI, *args], capture_output=True, text=True, timeout=timeout, env=env, check=False
     )
+
+
+def campaign_scenario(path: Path, key: str) -> Any:
+    """The scenario of the run ``key`` of the campaign file ``path``."""
+    return next(run.scenario for run in load(path).runs if run.key == key)
 
 
 def stable_rows(out: Path) -> dict[str, dict[str, Any]]:
@@ -219,11 +225,18 @@ def test_a_local_cluster_campaign_records_a_failing_run_and_resumes(tmp_path: Pa
     ok = [r for r in rows.values() if r["status"] == "ok"]
     assert len(ok) == 1
     assert (Path(ok[0]["bag"]) / "metadata.yaml").exists()  # closed properly
+    # the run's scenario beside its bag, for an estimator node that replays it
+    assert load_scenario(ok[0]["bag"] + ".toml") == campaign_scenario(path, ok[0]["key"])
     for row in ok:  # the sprung mass removed, the first vertical mode of the beam is found
         assert row["errors"]["vertical"]["estimator"]["first"][0] < 0.03
     lines = (out / "runs.csv").read_text(encoding="utf-8").splitlines()
     assert len(lines) == 3 and lines[0].startswith("key,cell,run_id,status,error")
     assert (out / "errors_vertical.png").stat().st_size > 0
+    report = (out / "report.html").read_text(encoding="utf-8")
+    assert data["report"] == str(out / "report.html")
+    assert "2 runs: 1 finished, 1 failed, 0 lost, 0 not run" in report
+    assert "seed=1 speed_kmh=9 estimator=too_long" in report
+    assert "RunError: 0 final estimates for 1 passes" in report
     first = data["summary"][0]
     assert (first["cell"], first["method"], first["mode"]) == (
         "speed_kmh=9 estimator=short",
@@ -232,8 +245,10 @@ def test_a_local_cluster_campaign_records_a_failing_run_and_resumes(tmp_path: Pa
     )
     assert first["detected"] == 1.0 and first["runs"] == 1 and first["failed"] == 0
 
+    (out / "report.html").unlink()
     again = run_vbi("campaign", str(path), "--out", str(out), "--resume", "--json")
     assert again.returncode == 0, again.stderr
+    assert (out / "report.html").read_text(encoding="utf-8").count("<tr") == report.count("<tr")
     data = json.loads(again.stdout)
     assert data["skipped"] == 2 and data["finished"] == 2  # failures are deterministic too
     after = read_rows(out / "runs.jsonl")

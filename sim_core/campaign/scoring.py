@@ -242,11 +242,13 @@ def channel_modes(result: CrossingResult, channel: str) -> list[float]:
 
 
 def relative_errors(found_hz: list[float], modes_hz: list[float]) -> list[float | None]:
-    """Per mode, ``|f - f_mode| / f_mode`` of the nearest estimate; None if none."""
-    found = np.asarray(found_hz, dtype=np.float64)
-    if found.size == 0:
+    """Per mode, ``|f - f_mode| / f_mode`` of the nearest estimate
+    (:func:`sim_core.campaign.metrics.mode_error`); None if none."""
+    from sim_core.campaign.metrics import mode_error
+
+    if len(found_hz) == 0:
         return [None for _ in modes_hz]
-    return [float(np.min(np.abs(found - m)) / m) for m in modes_hz]
+    return [mode_error(found_hz, m) for m in modes_hz]
 
 
 @dataclass(frozen=True)

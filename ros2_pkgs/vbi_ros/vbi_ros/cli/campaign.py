@@ -11,13 +11,18 @@ settings and code); a failing run is recorded with its error line. Only one camp
 time writes into a ``DIR`` (a lock). A campaign cut short by its surroundings (the scheduler
 gone, a full disk) says so in one line on stderr and exits with status 1; its rows so far
 stay, and ``--resume`` runs the rest. ``--bags`` writes each run's
-vehicle streams to ``DIR/bags/RUN_ID`` (:func:`write_run_bag`). At the end it prints the
+vehicle streams to ``DIR/bags/RUN_ID`` and its scenario to ``DIR/bags/RUN_ID.toml``
+(:func:`write_run_bag`): what ``vbi play`` replays to an estimator node, and ``vbi score``
+scores its recorded estimates (``docs/your_estimator.md``). At the end it prints the
 summary (per grid cell: median and 10-90 % range of each error, detection rate; for a
 ``[change]`` campaign the detection of each damage case) and draws the error distributions
-to ``DIR/errors_CHANNEL.png``.
+to ``DIR/errors_CHANNEL.png``, and writes the methods' leaderboard, ``DIR/report.html``
+(:mod:`vbi_ros.report`; rewritten from every row at the end of each session, ``--resume``
+included).
 
 JSON (``--json``): ``{"campaign", "source", "out", "runs", "finished", "failed",
-"skipped", "wall_s", "workers", "summary": [...], "change": [...], "figures": [...]}``.
+"skipped", "wall_s", "workers", "summary": [...], "change": [...], "figures": [...],
+"report"}``.
 """
 
 from __future__ import annotations
@@ -88,58 +93,60 @@ class ProgressBar:
 
 
 def write_run_bag(result: Any, scenario: Any, path: str) -> None:
-    """The run's vehicle streams as a rosbag2 MCAP bag at ``path`` (the project's writer).
+    """The run's vehicle streams as a rosbag2 MCAP bag at ``path`` (the project's writer),
+    and the run's scenario beside it (``PATH.toml``, :func:`sim_core.scenario.to_toml`: what
+    ``vbi launch --scenario`` gives an estimator node that replays the bag).
 
-    Topics as the simulator node publishes them: ``/vehicle/imu/data_raw`` at every sample
-    received, stamped by the IMU driver (``result.imu_stamp_ns``),
-    ``/vehicle/odom`` at every 4th, ``/vehicle/gnss/fix`` at 10 Hz (seeded noise, stream
-    ``"gnss"``), ``/clock``, ``/bridge/modes`` (latched, the run's model) and
-    ``/tf_static``. The offline record holds the IMU outputs exactly; for the pose it holds
-    the station, the pass (lane and heading) and the bounce, so the odometry's sway, roll and
-    pitch are zero (a bag recorded by ``vbi launch --record`` has them).
+    Topics as the simulator node publishes them (:mod:`vbi_ros.nodes.simulator_node`, its
+    default rates), written in its order at each instant: ``/clock``;
+    ``/vehicle/imu/data_raw`` at every sample received, stamped by the IMU driver
+    (``result.imu_stamp_ns``); ``/vehicle/odom`` at every ``ODOMETRY_EVERY``-th, its forward
+    speed the wheel-speed odometry's (:class:`sim_core.sensors.odometry.WheelSpeedModel`,
+    stream ``"odometry"``) from the car's speed; ``/vehicle/anemometer`` at the anemometer's
+    instants (stamped at the instant, FLU ``anemometer_link``), when the scenario has one;
+    ``/vehicle/gnss/fix`` at ``GNSS_RATE_HZ`` (field sensors: the receiver's correlated
+    error, latency and outages of :class:`sim_core.sensors.gnss.GnssModel`; ideal: white
+    noise of the node's default ``gnss_sigma_m``; stream ``"gnss"``); latched
+    ``/bridge/modes`` (the run's model, damping ratios zero) and ``/tf_static``
+    (:func:`vbi_ros.bag.frames.sensor_transforms`). The offline record holds the IMU and
+    anemometer outputs exactly; for the pose it holds the station, the pass (lane and
+    heading) and the bounce, so the odometry's sway, roll, pitch and their rates are zero,
+    and its forward speed is measured from the car's speed (not the body's forward
+    velocity; a bag recorded by ``vbi launch --record`` has both).
     """
     import numpy as np
     from rclpy.serialization import serialize_message
 
-    from sim_core.geodesy import KPH_DATUM, map_to_geodetic
+    from sim_core.scenario import to_toml
+    from sim_core.sensors.gnss import GnssModel
     from sim_core.sensors.imu import ImuModel
+    from sim_core.sensors.odometry import WheelSpeedModel
     from sim_core.vehicle.passes import scenario_passes
     from vbi_ros import conversions, names
-    from vbi_ros.bag.frames import TF_STATIC_TYPE, StaticTransform, tf_static_cdr
+    from vbi_ros.bag.frames import TF_STATIC_TYPE, sensor_transforms, tf_static_cdr
     from vbi_ros.bag.qos import QosProfile
     from vbi_ros.bag.writer import BagWriter
+    from vbi_ros.nodes.simulator_node import GNSS_RATE_HZ, GNSS_SIGMA_M, ODOMETRY_EVERY
 
     sensor = QosProfile(history="keep_last", depth=10000, reliability="reliable")
     latched = QosProfile(depth=1, durability="transient_local")
+    anemometer = scenario.anemometer.enabled and result.anemometer_t_s.size > 0
     writer = BagWriter(Path(path), custom_data={"scenario": scenario.name})
     writer.add_topic(names.CLOCK, "rosgraph_msgs/msg/Clock", offered_qos=[sensor])
     writer.add_topic(names.IMU, "sensor_msgs/msg/Imu", offered_qos=[sensor])
     writer.add_topic(names.ODOMETRY, "nav_msgs/msg/Odometry", offered_qos=[sensor])
+    if anemometer:
+        writer.add_topic(
+            names.VEHICLE_ANEMOMETER, "geometry_msgs/msg/Vector3Stamped", offered_qos=[sensor]
+        )
     writer.add_topic(names.GNSS_FIX, "sensor_msgs/msg/NavSatFix", offered_qos=[sensor])
     writer.add_topic(
         names.BRIDGE_MODES, "vbi_interfaces/msg/ModalFrequencies", offered_qos=[latched]
     )
-    writer.add_topic("/tf_static", TF_STATIC_TYPE, offered_qos=[latched])
+    writer.add_topic(names.TF_STATIC, TF_STATIC_TYPE, offered_qos=[latched])
     imu = ImuModel(scenario.imu, scenario.rng("imu"), realism=scenario.sensors.realism)
     accel_var, gyro_var = imu.variances
-    mount = scenario.imu
-    writer.write(
-        "/tf_static",
-        0,
-        tf_static_cdr(
-            [
-                StaticTransform(
-                    names.BASE_FRAME,
-                    names.IMU_FRAME,
-                    mount.mount_x_m,
-                    mount.mount_y_m,
-                    mount.mount_z_m,
-                ),
-                StaticTransform(names.BASE_FRAME, names.GNSS_FRAME, 0.0, 0.0, 0.0),
-            ],
-            0,
-        ),
-    )
+    writer.write(names.TF_STATIC, 0, tf_static_cdr(sensor_transforms(scenario), 0))
     modes = conversions.modal_frequencies_message(
         0,
         scenario.name,
@@ -149,9 +156,16 @@ def write_run_bag(result: Any, scenario: Any, path: str) -> None:
     )
     writer.write(names.BRIDGE_MODES, 0, serialize_message(modes))
     passes = scenario_passes(scenario, result.deck_length_m)
+    # the generators in the simulator node's order: GNSS, then the odometry's
     gnss_rng = scenario.rng("gnss")
-    gnss_every = max(1, round(scenario.imu.rate_hz / 10.0))
-    sigma = 0.02
+    sensors = scenario.sensors
+    bridge = scenario.bridge
+    pylons = (bridge.cable_stayed.side_span_m,) if bridge.kind == "cable_stayed" else ()
+    gnss = GnssModel(sensors, gnss_rng, GNSS_RATE_HZ, pylons) if sensors.field else None
+    wheel_speed = WheelSpeedModel(sensors, scenario.rng("odometry"))
+    gnss_every = max(1, round(scenario.imu.rate_hz / GNSS_RATE_HZ))
+    wind_ns = [conversions.seconds_to_ns(float(t)) for t in result.anemometer_t_s]
+    j = 0
     for i, t_s in enumerate(result.t_s):
         t_ns = conversions.seconds_to_ns(float(t_s))
         writer.write(names.CLOCK, t_ns, serialize_message(conversions.clock_message(t_ns)))
@@ -174,11 +188,12 @@ def write_run_bag(result: Any, scenario: Any, path: str) -> None:
             (result.x_m[i], current.lane_offset_m, result.u_vehicle_m[i]),
             scenario.test_car.cg_height_m,
         )
-        if i % 4 == 0:
+        if i % ODOMETRY_EVERY == 0:
+            speed = wheel_speed.speed_mps(float(result.car_speed_mps[i]))
             odom = conversions.odometry_message(
                 t_ns,
                 position,
-                (float(result.car_speed_mps[i]), 0.0, 0.0),
+                (speed, 0.0, 0.0),
                 roll_rad=0.0,
                 pitch_rad=0.0,
                 roll_rate_rps=0.0,
@@ -186,16 +201,46 @@ def write_run_bag(result: Any, scenario: Any, path: str) -> None:
                 yaw_rad=0.0 if current.heading > 0 else math.pi,
             )
             writer.write(names.ODOMETRY, t_ns, serialize_message(odom))
+        while anemometer and j < len(wind_ns) and wind_ns[j] <= t_ns:
+            reading = conversions.vector3_stamped_message(wind_ns[j], result.anemometer_mps[j])
+            writer.write(names.VEHICLE_ANEMOMETER, t_ns, serialize_message(reading))
+            j += 1
         if i % gnss_every == 0:
-            noise = gnss_rng.normal(0.0, 1.0, 3) * np.array([sigma, sigma, 2.0 * sigma])
-            fix = conversions.navsatfix_message(
-                t_ns,
-                map_to_geodetic(position + noise, KPH_DATUM),
-                horizontal_sigma_m=sigma,
-                vertical_sigma_m=2.0 * sigma,
-            )
-            writer.write(names.GNSS_FIX, t_ns, serialize_message(fix))
+            _write_fix(writer, t_ns, position, gnss, gnss_rng, GNSS_SIGMA_M)
     writer.close()
+    Path(path + ".toml").write_text(to_toml(scenario), encoding="utf-8")
+
+
+def _write_fix(writer: Any, t_ns: int, position: Any, gnss: Any, rng: Any, sigma_m: float) -> None:
+    """One GNSS epoch as the simulator node publishes it: the field receiver's fix (none in
+    a pylon's shade), or the ideal one's white noise of ``sigma_m`` (vertical twice it)."""
+    import numpy as np
+    from rclpy.serialization import serialize_message
+
+    from sim_core.geodesy import KPH_DATUM, map_to_geodetic
+    from vbi_ros import conversions, names
+
+    if gnss is None:
+        noise = rng.normal(0.0, 1.0, 3) * np.array([sigma_m, sigma_m, 2.0 * sigma_m])
+        fix = conversions.navsatfix_message(
+            t_ns,
+            map_to_geodetic(position + noise, KPH_DATUM),
+            horizontal_sigma_m=sigma_m,
+            vertical_sigma_m=2.0 * sigma_m,
+        )
+    else:
+        measured = gnss.fix(t_ns, position)
+        if measured is None:
+            return
+        stamp_ns, antenna = measured
+        horizontal, _, vertical = gnss.sigma_m
+        fix = conversions.navsatfix_message(
+            stamp_ns,
+            map_to_geodetic(antenna, KPH_DATUM),
+            horizontal_sigma_m=float(horizontal),
+            vertical_sigma_m=float(vertical),
+        )
+    writer.write(names.GNSS_FIX, t_ns, serialize_message(fix))
 
 
 def figures(campaign: Any, rows: dict[str, Any], out: Path) -> list[str]:
@@ -278,6 +323,7 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         format_summary,
         summary,
     )
+    from vbi_ros.report import write_report
 
     for option in ("preset", "scenario", "seed"):
         if getattr(args, option, None) is not None:
@@ -305,6 +351,7 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
     entries = summary(campaign, done.rows)
     changes = change_summary(campaign, done.rows, done.spectra)
     drawn = figures(campaign, done.rows, out) if done.rows else []
+    report = write_report(campaign, done.rows, out, wall_s=done.wall_s)
     failures = [r for r in done.rows.values() if r.get("status") != "ok"]
     where = f"scheduler {args.scheduler}" if args.scheduler else f"{args.workers} local workers"
     lines = [
@@ -315,6 +362,7 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         *format_change(campaign, changes),
         *(f"  failed: {r['key']}: {r['error']}" for r in failures),
         *(f"  figure: {path}" for path in drawn),
+        f"  report: {report}",
     ]
     data = {
         "campaign": campaign.name,
@@ -329,5 +377,6 @@ def run(args: argparse.Namespace, scenario: Any, progress: Progress) -> CommandR
         "summary": [{k: _finite(v) for k, v in e.items()} for e in entries],
         "change": [{k: _finite(v) for k, v in e.items() if k != "rows"} for e in changes],
         "figures": drawn,
+        "report": str(report),
     }
     return CommandResult(data=data, text="\n".join(lines))

@@ -25,6 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "launch": ("vbi_ros.cli.launch", "start the ROS 2 node graph"),
     "play": ("vbi_ros.cli.play", "replay a bag with /clock"),
     "identify": ("vbi_ros.cli.identify", "identify the bridge's frequencies offline from a bag"),
+    "score": ("vbi_ros.cli.score", "score the estimates recorded in bags against /bridge/modes"),
     "compare": ("vbi_ros.cli.compare", "compare two campaigns' frequencies: shift, significance"),
     "info": ("vbi_ros.cli.info", "topics, types, counts and duration of a bag"),
     "bag": ("vbi_ros.cli.bag", "bag maintenance: reindex a bag whose writer was killed"),

@@ -83,6 +83,8 @@ _WIND_BURST = 1000
 ODOMETRY_EVERY = 4
 #: Default of ``gnss_rate_hz``: rate of /vehicle/gnss/fix, Hz.
 GNSS_RATE_HZ = 10.0
+#: Default of ``gnss_sigma_m``: ideal sensors' horizontal GNSS white noise, m.
+GNSS_SIGMA_M = 0.02
 #: Default of ``markers_rate_hz``: rate of /bridge/markers (sim time), Hz.
 MARKERS_RATE_HZ = 5.0
 #: Default of ``deflection_scale``: the drawn deck deflection over the real one.
@@ -193,7 +195,7 @@ class SimulatorNode(Node):
         self.gnss_sigma_m = declare_ranged(
             self,
             "gnss_sigma_m",
-            0.02,
+            GNSS_SIGMA_M,
             "ideal sensors: horizontal 1-sigma GNSS white noise [m] (vertical twice it)",
             0.0,
             100.0,
