@@ -112,10 +112,13 @@ def write_run_bag(result: Any, scenario: Any, path: str) -> None:
     anemometer outputs exactly; for the pose it holds the station, the pass (lane and
     heading) and the bounce, so the odometry's sway, roll, pitch and their rates are zero,
     and its forward speed is measured from the car's speed (not the body's forward
-    velocity; a bag recorded by ``vbi launch --record`` has both).
+    velocity; a bag recorded by ``vbi launch --record`` has both). Each message is encoded
+    by rclpy and encoded again by rosbags (:func:`vbi_ros.bag.definitions.jazzy_typestore`),
+    which zeroes the alignment padding rclpy leaves uninitialised (as ``vbi bag canonical``
+    does), so that the same run gives the same bytes.
     """
     import numpy as np
-    from rclpy.serialization import serialize_message
+    from rclpy.serialization import serialize_message as rclpy_cdr
 
     from sim_core.scenario import to_toml
     from sim_core.sensors.gnss import GnssModel
@@ -123,10 +126,17 @@ def write_run_bag(result: Any, scenario: Any, path: str) -> None:
     from sim_core.sensors.odometry import WheelSpeedModel
     from sim_core.vehicle.passes import scenario_passes
     from vbi_ros import conversions, names
+    from vbi_ros.bag.definitions import jazzy_typestore
     from vbi_ros.bag.frames import TF_STATIC_TYPE, sensor_transforms, tf_static_cdr
     from vbi_ros.bag.qos import QosProfile
     from vbi_ros.bag.writer import BagWriter
     from vbi_ros.nodes.simulator_node import GNSS_RATE_HZ, GNSS_SIGMA_M, ODOMETRY_EVERY
+
+    store = jazzy_typestore()
+
+    def serialize_message(msg: Any) -> bytes:
+        msgtype = type(msg).__module__.split(".")[0] + "/msg/" + type(msg).__name__
+        return bytes(store.serialize_cdr(store.deserialize_cdr(rclpy_cdr(msg), msgtype), msgtype))
 
     sensor = QosProfile(history="keep_last", depth=10000, reliability="reliable")
     latched = QosProfile(depth=1, durability="transient_local")
@@ -206,41 +216,41 @@ def write_run_bag(result: Any, scenario: Any, path: str) -> None:
             writer.write(names.VEHICLE_ANEMOMETER, t_ns, serialize_message(reading))
             j += 1
         if i % gnss_every == 0:
-            _write_fix(writer, t_ns, position, gnss, gnss_rng, GNSS_SIGMA_M)
+            fix = _fix(t_ns, position, gnss, gnss_rng, GNSS_SIGMA_M)
+            if fix is not None:
+                writer.write(names.GNSS_FIX, t_ns, serialize_message(fix))
     writer.close()
     Path(path + ".toml").write_text(to_toml(scenario), encoding="utf-8")
 
 
-def _write_fix(writer: Any, t_ns: int, position: Any, gnss: Any, rng: Any, sigma_m: float) -> None:
-    """One GNSS epoch as the simulator node publishes it: the field receiver's fix (none in
-    a pylon's shade), or the ideal one's white noise of ``sigma_m`` (vertical twice it)."""
+def _fix(t_ns: int, position: Any, gnss: Any, rng: Any, sigma_m: float) -> Any:
+    """One GNSS epoch's NavSatFix as the simulator node publishes it: the field receiver's
+    fix (None in a pylon's shade), or the ideal one's white noise of ``sigma_m`` (vertical
+    twice it)."""
     import numpy as np
-    from rclpy.serialization import serialize_message
 
     from sim_core.geodesy import KPH_DATUM, map_to_geodetic
-    from vbi_ros import conversions, names
+    from vbi_ros import conversions
 
     if gnss is None:
         noise = rng.normal(0.0, 1.0, 3) * np.array([sigma_m, sigma_m, 2.0 * sigma_m])
-        fix = conversions.navsatfix_message(
+        return conversions.navsatfix_message(
             t_ns,
             map_to_geodetic(position + noise, KPH_DATUM),
             horizontal_sigma_m=sigma_m,
             vertical_sigma_m=2.0 * sigma_m,
         )
-    else:
-        measured = gnss.fix(t_ns, position)
-        if measured is None:
-            return
-        stamp_ns, antenna = measured
-        horizontal, _, vertical = gnss.sigma_m
-        fix = conversions.navsatfix_message(
-            stamp_ns,
-            map_to_geodetic(antenna, KPH_DATUM),
-            horizontal_sigma_m=float(horizontal),
-            vertical_sigma_m=float(vertical),
-        )
-    writer.write(names.GNSS_FIX, t_ns, serialize_message(fix))
+    measured = gnss.fix(t_ns, position)
+    if measured is None:
+        return None
+    stamp_ns, antenna = measured
+    horizontal, _, vertical = gnss.sigma_m
+    return conversions.navsatfix_message(
+        stamp_ns,
+        map_to_geodetic(antenna, KPH_DATUM),
+        horizontal_sigma_m=float(horizontal),
+        vertical_sigma_m=float(vertical),
+    )
 
 
 def figures(campaign: Any, rows: dict[str, Any], out: Path) -> list[str]:
