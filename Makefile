@@ -29,8 +29,8 @@ PYTEST_JOBS ?= 2
 unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
 unexport AMENT_PREFIX_PATH
 
-.PHONY: setup test test-fast lint demo figures bag bench clean js docker-base docker docker-wheels \
-        test-docker
+.PHONY: setup test test-fast lint demo figures bag bench clean js browser docker-base docker \
+        docker-wheels test-docker
 
 setup: $(SETUP_STAMP) $(IFACE_STAMP) $(TF2_STAMP)
 
@@ -71,12 +71,22 @@ $(JS_STAMP): tests/js/package.json tests/js/package-lock.json
 	  cd tests/js && npm ci --no-audit --no-fund --loglevel=error && touch node_modules/.vbi-js; \
 	else echo "npm not found: the Foxglove decoding check of tests/ros/test_tf.py is skipped"; fi
 
+# Debian's Chromium, for the test that renders a campaign's report.html headless
+# (tests/test_campaign_report.py); installed only when missing, and where apt cannot install
+# it that test checks the page with a parser and skips the rendering, saying so.
+browser:
+	@command -v chromium >/dev/null || { \
+	  echo "installing Debian's chromium (renders report.html in the tests)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  { $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq chromium; } || \
+	  echo "chromium not installed: the report's rendering test is skipped"; }
+
 lint: setup
 	$(VENV)/bin/ruff check sim_core ros2_pkgs/vbi_ros tests benchmarks
 	$(VENV)/bin/ruff format --check sim_core ros2_pkgs/vbi_ros tests benchmarks
 	$(VENV)/bin/mypy
 
-test: setup lint js
+test: setup lint js browser
 	$(VPY) -m pytest -n $(PYTEST_JOBS) $(PYTEST_ARGS)
 
 test-fast: setup
