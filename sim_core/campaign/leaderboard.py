@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sim_core.campaign.metrics import detected, false_confirmations, mode_error
-from sim_core.campaign.scoring import CAR_MODELS, METHODS, WHEN
+from sim_core.campaign.scoring import WHEN
 
 Row = Mapping[str, Any]
 #: (car model, method, passes N)
@@ -82,8 +82,10 @@ def pass_statistics(
         return out
     sample = ok[0]["by_passes"][channel]
     truth = [kind_modes_hz(row) for row in ok]
-    for model in (m for m in CAR_MODELS if m in sample):
-        for method in (m for m in METHODS if m in sample[model]):
+    # every method and car model the rows hold, in the rows' order (a method scored here
+    # need not be a built-in one)
+    for model in sample:
+        for method in sample[model]:
             for key in sample[model][method]:
                 n = int(key)
                 modes = len(ok[0]["modes_hz"][channel][:2])

@@ -21,6 +21,7 @@ model (:func:`kind_modes`).
 from __future__ import annotations
 
 import base64
+import contextlib
 import html
 import io
 import math
@@ -273,9 +274,21 @@ def render(campaign: Any, rows: Mapping[str, Row], *, wall_s: float | None = Non
 def write_report(
     campaign: Any, rows: Mapping[str, Row], out: Path, *, wall_s: float | None = None
 ) -> Path:
-    """Write ``out/report.html`` whole (a temporary file renamed over it); its path."""
+    """Write ``out/report.html`` whole (a temporary file renamed over it); its path.
+
+    Raises:
+        CliError: the file cannot be written (the rows stay in ``runs.jsonl``).
+    """
+    from vbi_ros.cli.common import CliError
+
     path = out / REPORT_NAME
     tmp = path.with_suffix(".html.part")
-    tmp.write_text(render(campaign, rows, wall_s=wall_s), encoding="utf-8")
-    tmp.replace(path)
+    page = render(campaign, rows, wall_s=wall_s)
+    try:
+        tmp.write_text(page, encoding="utf-8")
+        tmp.replace(path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise CliError(f"{path}: cannot write the report ({exc.strerror or exc})") from None
     return path
