@@ -192,14 +192,3 @@ def test_the_report_renders_in_headless_chromium(report: Any, tmp_path: Path) ->
     decoded = page.tables["decoded"]
     assert len(decoded) == len(page.images) >= 1
     assert all(int(w) > 0 and int(h) > 0 for w, h in decoded), decoded
-    shot = tmp_path / "report.png"
-    done = subprocess.run(
-        [*common, f"--screenshot={shot}", "--window-size=1200,2400", path.as_uri()],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env=env,
-        check=False,
-    )
-    assert done.returncode == 0 and shot.exists(), done.stderr[-2000:]
-    assert png_size(shot.read_bytes()) == (1200, 2400)

@@ -1,8 +1,9 @@
-"""The documented loop (docs/your_estimator.md): ``vbi campaign FILE --bags`` -> ``vbi play``
-of a run's bag to an estimator node, its output recorded -> ``vbi score`` on the recording
-gives the campaign's figures of the same run, bit for bit: the errors after the first and
-the last pass (the row's ``errors``) and the confirmed and tentative peaks after each pass
-count (the row's ``by_passes``, car model exact: the node's car is the scenario's).
+"""The documented loop (docs/your_estimator.md): a run of ``vbi campaign FILE --bags`` (its
+worker's code, in this process) -> ``vbi play`` of the run's bag to an estimator node, its
+output recorded -> ``vbi score`` on the recording gives the campaign's figures of the same
+run, bit for bit: the errors after the first and the last pass (the row's ``errors``) and the
+confirmed and tentative peaks after each pass count (the row's ``by_passes``, car model
+exact: the node's car is the scenario's).
 
 The run is the tiny Yang et al. (2004) campaign of tests/test_campaign.py with two passes
 there and back (one seed, vertical channel, 23 s simulated), so that the graph replays it in
@@ -19,8 +20,10 @@ from pathlib import Path
 import pytest
 import yaml
 from vbi_ros import names
+from vbi_ros.cli.campaign import write_run_bag
 
-from sim_core.campaign.execute import read_rows
+from sim_core.campaign import load
+from sim_core.campaign.run import execute_run
 from tests.ros.conftest import Watched
 from tests.test_campaign import run_vbi, write_campaign
 
@@ -51,12 +54,12 @@ def _campaign(folder: Path) -> Path:
 def test_a_campaign_bag_replayed_to_the_estimator_scores_as_the_campaign(
     spawn: Callable[[list[str]], Watched], ros_env: dict[str, str], tmp_path: Path
 ) -> None:
-    out = tmp_path / "campaign"
-    done = run_vbi("campaign", str(_campaign(tmp_path)), "--out", str(out), "--bags", "--json")
-    assert done.returncode == 0, done.stderr[-3000:]
-    (row,) = read_rows(out / "runs.jsonl")
+    # what a worker of `vbi campaign --bags` does (tests/test_campaign.py runs the command)
+    (spec,) = load(_campaign(tmp_path)).runs
+    bag = tmp_path / "bags" / spec.run_id
+    bag.parent.mkdir()
+    row = execute_run(spec, bag_path=str(bag), bag_writer=write_run_bag).row
     assert row["status"] == "ok", row
-    bag = Path(row["bag"])
     scenario = Path(str(bag) + ".toml")
     assert scenario.is_file()
 
@@ -98,7 +101,7 @@ def test_a_campaign_bag_replayed_to_the_estimator_scores_as_the_campaign(
             "play",
             str(bag),
             "--rate",
-            "4",
+            "10",
             "--wait-for",
             names.IMU,
             names.ODOMETRY,
