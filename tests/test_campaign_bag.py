@@ -16,6 +16,7 @@ from rosbags.highlevel import AnyReader
 from vbi_ros import names
 from vbi_ros.cli.campaign import write_run_bag
 from vbi_ros.cli.main import main
+from vbi_ros.report import kind_modes
 
 from sim_core.campaign.run import execute_run
 from sim_core.campaign.spec import from_dict
@@ -38,13 +39,16 @@ KPH_ONE_PASS = {
 def test_a_kph_run_bag_identifies_as_the_campaign_scored_it(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    (spec,) = from_dict(KPH_ONE_PASS).runs
+    campaign = from_dict(KPH_ONE_PASS)
+    (spec,) = campaign.runs
     bag = tmp_path / "bags" / spec.run_id
     bag.parent.mkdir()
     outcome = execute_run(spec, bag_path=str(bag), bag_writer=write_run_bag)
     row = outcome.row
     assert row["status"] == "ok", row["error"]
     assert spec.scenario.sensors.field and spec.scenario.anemometer.enabled
+    # report.html's truth of a false confirmation: the run's model, its scored modes first
+    assert kind_modes(campaign)(row, "lateral")[:2] == row["modes_hz"]["lateral"]
 
     capsys.readouterr()
     code = main(["identify", str(bag), "--scenario", str(bag) + ".toml", "--json"])
