@@ -674,20 +674,22 @@ class OnlineEstimator:
                 self.vehicle.tyre is not None
             )
             t, rate_hz, (x, gyro) = uniform_grid(stamps, x, gyro)
+            speed_mps = self._speed_mps(stamps) if vertical or on_tyres else None
             x = contact_response(
                 x,
                 gyro,
                 rate_hz,
                 self.vehicle,
-                speed_mps=self._speed_mps(stamps) if vertical or on_tyres else None,
+                speed_mps=speed_mps,
                 cancel_roughness=cfg.cancel_roughness,
             )
             use_wind = cfg.compensates_wind and not no_wind
             wind = self._wind_record(t, wind_until_ns) if use_wind else None
-            # on tyres the side force's response is not the rail's w^2 / D: not compensated
-            if wind is not None and isinstance(self.vehicle, LateralContactModel) and not on_tyres:
+            if wind is not None and isinstance(self.vehicle, LateralContactModel):
                 regressors = side_force_regressors(wind, gyro[:, 0], self.mast_height_m)
-                x = compensate_wind(x, regressors, rate_hz, self.vehicle).acceleration_mps2
+                x = compensate_wind(
+                    x, regressors, rate_hz, self.vehicle, speed_mps=speed_mps
+                ).acceleration_mps2
                 compensated = True
         else:
             t, rate_hz, (x,) = uniform_grid(stamps, x)

@@ -18,8 +18,9 @@ so ``F_y`` is a linear combination of two regressors measured by the anemometer:
 
     g_0 = s U_r^2,     g_1 = s U_r^2 (phi - phi_0).
 
-Their responses ``h_k = IFFT(w^2 G_k(w) / D(w) W(f))`` (the recovery's own band weight ``W``,
-detrending and padding; ``D`` from the estimator's nominal car model) enter the recovered
+Their responses ``h_k = IFFT(T(w) G_k(w) W(f))``, with the rail's transfer ``T = w^2 / D``
+(the recovery's own band weight ``W``, detrending and padding; ``D`` from the estimator's
+nominal car model), enter the recovered
 signal as ``R''_est = R'' - sum_k theta_k h_k`` with unknown ``theta_k = (rho/2) A_S c_k``.
 They are found per pass by least squares (the deck's narrow-band motion is nearly orthogonal
 to the broadband gust regressors), and the compensated signal is
@@ -28,6 +29,25 @@ assumed: an error in them cannot bias the result. What is assumed: the nominal c
 (its lateral stiffness and damping), the anemometer's mast height (to take the head's
 ``-z_m phi'`` sway out of ``r_l`` with the gyro's roll rate), and a linear ``C_S`` over the
 crossing's yaw-angle range.
+
+**On tyres** (:class:`~sim_core.identify.vehicle_removal.TyreTerms`) the recovery works on
+the rear axle: its side force ``F_r = [a (m A - F_y) - (I_z r' - M_z)] / (a + b)`` (sway and
+yaw rows) is computed with the unmeasured side force ``F_y`` and yaw moment ``M_z`` set to
+zero, and enters the deck's velocity as ``U F_r / C_r``. So the recovered acceleration
+carries
+
+    R''_est(w) = R''(w) + i w U (a F_y(w) - M_z(w)) / ((a + b) C_r)
+
+(U the odometry's speed, C_r the rear axle's cornering stiffness, a and b the mass centre's
+distances to the axles, all the nominal car's). Baker's yaw moment ``M_z = s (rho/2) A_S d_e
+C_Y(phi) U_r^2`` is linear in the same two regressors, with other coefficients, so
+``a F_y - M_z = sum_k theta_k g_k`` with ``theta_k = (rho/2) A_S (a c_k - d_e e_k)``, ``e_k``
+the linearised ``C_Y``'s. The transfer is then ``T(w) = -i w U / ((a + b) C_r)`` (signed so
+that ``R''_est = R'' - sum_k theta_k h_k`` as on the rail), and the fit is the rail's. The
+nominal ``U``, ``a``, ``b`` and ``C_r`` only scale ``h_k`` (the fit absorbs a scale error in
+``theta``), so the compensation on tyres does not depend on the car's parameters at all; it
+assumes a constant speed over the pass (a speed that varies within it scales the transfer
+with it, not modelled).
 
 The anemometer's readings (20 Hz) are linearly interpolated to the IMU's stamps. Its noise
 (1.5 % rms of 28 m/s, white) enters the regressors; least squares then underestimates
@@ -42,7 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sim_core.identify.errors import SpectrumInputError
+from sim_core.identify.errors import IdentifyError, SpectrumInputError
 from sim_core.identify.vehicle_removal import (
     ContactRecoveryConfig,
     LateralContactModel,
@@ -57,7 +77,8 @@ class WindCompensation:
 
     Attributes:
         acceleration_mps2: ``R''_est + sum_k theta_k h_k`` (K,), m/s^2.
-        coefficients: ``theta_k`` (2,), N / (m/s)^2 (i.e. ``(rho/2) A_S c_k``).
+        coefficients: ``theta_k`` (2,): N / (m/s)^2 on the rail (``(rho/2) A_S c_k``),
+            N m / (m/s)^2 on tyres (``(rho/2) A_S (a c_k - d_e e_k)``).
         removed_fraction: the share of the recovered signal's power that the fit removed.
     """
 
@@ -92,20 +113,51 @@ def side_force_regressors(
     return np.column_stack([g0, g1])
 
 
+def side_force_transfer(
+    frequency_hz: NDArray[np.float64],
+    model: LateralContactModel,
+    speed_mps: float | None = None,
+) -> NDArray[np.complex128]:
+    """``T(w)`` of the module docstring: the recovered contact acceleration's residual per
+    unit of the side-force regressors' combination, signed ``R''_est = R'' - T (theta . G)``.
+
+    On the rail ``w^2 / D(w)``; on tyres (``model.tyre``) ``-i w U / ((a + b) C_r)`` with
+    ``U = speed_mps``, m/s.
+
+    Raises:
+        IdentifyError: a car on tyres without a positive speed.
+    """
+    f = np.asarray(frequency_hz, dtype=np.float64)
+    w = 2.0 * np.pi * f
+    tyre = model.tyre
+    if tyre is None:
+        return np.asarray(w**2 / model.impedance(f), dtype=np.complex128)
+    if speed_mps is None or not speed_mps > 0.0:
+        raise IdentifyError(
+            "the wind compensation of a car on tyres needs the odometry's speed, "
+            f"got {speed_mps!r}"
+        )
+    scale = speed_mps / ((tyre.front_m + tyre.rear_m) * tyre.rear_cornering_nprad)
+    return np.asarray(-1j * w * scale, dtype=np.complex128)
+
+
 def filtered_regressors(
     regressors: NDArray[np.float64],
     sample_rate_hz: float,
     model: LateralContactModel,
     config: ContactRecoveryConfig | None = None,
+    speed_mps: float | None = None,
 ) -> NDArray[np.float64]:
-    """``h_k = IFFT(w^2 G_k / D W)`` (K, n) with the recovery's detrending, padding and band."""
+    """``h_k = IFFT(T G_k W)`` (K, n) with the recovery's detrending, padding and band
+    (``T``: :func:`side_force_transfer`; ``speed_mps`` on tyres)."""
     cfg = ContactRecoveryConfig() if config is None else config
     g = np.asarray(regressors, dtype=np.float64)
     n = g.shape[0]
     nfft = 1 << int(np.ceil(np.log2(cfg.pad_factor * n)))
     f = np.asarray(np.fft.rfftfreq(nfft, d=1.0 / sample_rate_hz), dtype=np.float64)
-    w = 2.0 * np.pi * f
-    response = w**2 * band_weight(f, cfg.low_cut_hz, cfg.high_cut_hz) / model.impedance(f)
+    response = side_force_transfer(f, model, speed_mps) * band_weight(
+        f, cfg.low_cut_hz, cfg.high_cut_hz
+    )
     out = np.empty_like(g)
     for k in range(g.shape[1]):
         spectrum = np.fft.rfft(detrended(g[:, k]), nfft) * response
@@ -119,6 +171,7 @@ def compensate_wind(
     sample_rate_hz: float,
     model: LateralContactModel,
     config: ContactRecoveryConfig | None = None,
+    speed_mps: float | None = None,
 ) -> WindCompensation:
     """Fit ``theta`` by least squares and add ``sum_k theta_k h_k`` back (module docstring).
 
@@ -128,13 +181,17 @@ def compensate_wind(
         sample_rate_hz: Hz.
         model: the estimator's (nominal) sway equation of the car.
         config: the recovery's band and padding (the same as the recovery used).
+        speed_mps: the odometry's speed the recovery used, m/s (a car on tyres only).
+
+    Raises:
+        IdentifyError: a car on tyres without a positive speed.
     """
     y = np.asarray(contact_acceleration_mps2, dtype=np.float64)
     if regressors.shape[0] != y.size:
         raise SpectrumInputError(
             f"{regressors.shape[0]} regressor samples for {y.size} IMU samples"
         )
-    h = filtered_regressors(regressors, sample_rate_hz, model, config)
+    h = filtered_regressors(regressors, sample_rate_hz, model, config, speed_mps)
     # R''_est = deck - h theta: minimise |R''_est + h theta|^2
     scale = np.linalg.norm(h, axis=0)
     scale[scale == 0.0] = 1.0

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy.signal import welch
 
+from sim_core.identify.errors import IdentifyError
 from sim_core.identify.nominal_car import CarModelTolerance, estimator_scenario, perturbed_car
 from sim_core.identify.tracker import OnlineEstimator
 from sim_core.identify.vehicle_removal import LateralContactModel, recover_from_crossing
@@ -49,6 +50,65 @@ def test_a_known_load_is_fitted_and_removed_leaving_the_deck_tone() -> None:
     middle = slice(n // 5, -n // 5)  # the recovery's end transients aside
     assert np.std(out.acceleration_mps2[middle] - deck[middle]) < 0.1 * np.std(deck)
     assert out.removed_fraction > 0.5
+
+
+def _tyre_model() -> LateralContactModel:
+    base = preset("kph")
+    model = LateralContactModel.from_scenario(
+        base.replace(test_car=base.test_car.replace(lateral="tyre"))
+    )
+    assert model.tyre is not None
+    return model
+
+
+def test_on_tyres_the_transfer_is_the_rear_axles_minus_u_over_a_plus_b_c_r_times_d_dt() -> None:
+    """A side-force combination g enters the rear axle's recovered deck velocity as
+    ``U g / ((a + b) C_r)`` (the module docstring), so its acceleration residual is minus
+    that scale times dg/dt, in the band: checked on an in-band tone against the closed form."""
+    model = _tyre_model()
+    tyre = model.tyre
+    assert tyre is not None
+    speed = 20.0
+    n = 8000
+    t = np.arange(n) / RATE_HZ
+    f_hz = 1.0
+    g = np.column_stack([np.sin(2 * np.pi * f_hz * t), np.zeros(n)])
+    h = filtered_regressors(g, RATE_HZ, model, speed_mps=speed)
+    scale = speed / ((tyre.front_m + tyre.rear_m) * tyre.rear_cornering_nprad)
+    expected = -scale * 2 * np.pi * f_hz * np.cos(2 * np.pi * f_hz * t)
+    middle = slice(n // 4, -n // 4)
+    assert np.max(np.abs(h[middle, 0] - expected[middle])) < 0.02 * np.max(np.abs(expected))
+    with pytest.raises(IdentifyError, match="speed"):
+        filtered_regressors(g, RATE_HZ, model)
+
+
+def test_on_tyres_a_known_load_is_fitted_and_removed_leaving_the_deck_tone() -> None:
+    """The rear axle's residual of a gusty side force is tens of times the deck's motion
+    (the seed's figures: U (a F_y - M_z) / ((a + b) C_r)); the fit finds its two
+    coefficients and leaves the deck's tone."""
+    rng = np.random.default_rng(3)
+    model = _tyre_model()
+    speed = 20.0
+    n = 6000
+    t = np.arange(n) / RATE_HZ
+    gusts = np.cumsum(rng.standard_normal((n, 3)), axis=0) * 0.05  # red, broadband
+    relative = np.column_stack([-20.0 + gusts[:, 0], 20.0 + gusts[:, 1], gusts[:, 2]])
+    g = side_force_regressors(relative)
+    h = filtered_regressors(g, RATE_HZ, model, speed_mps=speed)
+    # a F_y - M_z per regressor: a = 1.2 m times (rho/2) A_S c_k less (rho/2) A_S d_e e_k
+    theta = np.array([1.2 * 3.2 - 0.1, 1.2 * 7.0 - 2.0])
+    deck = 2e-3 * np.sin(2 * np.pi * 0.68 * t)
+    residual = -h @ theta
+    assert np.std(residual) > 10.0 * np.std(deck)
+    out = compensate_wind(deck + residual, g, RATE_HZ, model, speed_mps=speed)
+    assert out.coefficients == pytest.approx(theta, rel=0.02)
+    middle = slice(n // 5, -n // 5)  # the recovery's end transients aside
+    assert np.std(out.acceleration_mps2[middle] - deck[middle]) < 0.1 * np.std(deck)
+    assert out.removed_fraction > 0.99
+    # the rail's transfer does not take it out
+    rail = LateralContactModel.from_scenario(preset("kph"))
+    wrong = compensate_wind(deck + residual, g, RATE_HZ, rail).acceleration_mps2
+    assert np.std(wrong[middle] - deck[middle]) > 3.0 * np.std(deck)
 
 
 def test_the_nominal_car_is_drawn_within_its_tolerance_per_seed() -> None:
@@ -125,6 +185,80 @@ def test_on_kph_the_compensation_takes_the_cars_wind_response_out() -> None:
         assert after < 0.5 * before
         if limit is not None:
             assert after < limit * band_rms(deck, on)
+
+
+@pytest.mark.slow
+def test_on_tyres_the_compensation_takes_the_cars_wind_response_out() -> None:
+    """One crossing of the car on tyres (a lane-keeping driver) at 72 km/h in 20 m/s: the
+    rear axle's recovery leaves the wind's side force and yaw moment on the car as 30 times
+    the deck's motion in 0.3-2 Hz (seed 1: 5.3e-2 against 1.6e-3 m/s^2 rms); the fit
+    through the tyre transfer takes it out. With noise-free sensors what is left is 3 % of
+    it (1.8e-3) and the coherence with the deck in 0.5-2 Hz rises from 0.11 to 0.43; with
+    the ideal preset's noise (the gyro's yaw-rate noise times the speed, and the
+    anemometer's 1.5 % rms, both through the recovery) 20 % (1.1e-2)."""
+    from scipy.signal import coherence
+
+    from sim_core.identify.vehicle_removal import ContactRecoveryConfig, band_weight
+
+    base = preset("kph", seed=1)
+    tyres = base.replace(
+        sensors=base.sensors.replace(realism="ideal"),
+        test_car=base.test_car.replace(lateral="tyre"),
+        traffic=base.traffic.replace(lateral="tyre"),
+    )
+    quiet = tyres.replace(
+        imu=tyres.imu.replace(
+            accel_noise_density=0.0,
+            gyro_noise_density=0.0,
+            accel_bias_sigma_mps2=0.0,
+            gyro_bias_sigma_rps=0.0,
+        ),
+        anemometer=tyres.anemometer.replace(
+            accuracy_rms_fraction=0.0, misalignment_sigma_deg=0.0, resolution_mps=0.0
+        ),
+    )
+    cfg = ContactRecoveryConfig()
+    for scenario, share in ((quiet, 0.1), (tyres, 0.35)):
+        result = run_crossing(scenario)
+        t, on = result.t_s, result.on_bridge
+        model = LateralContactModel.from_scenario(scenario)
+        assert model.tyre is not None
+        speed = float(np.median(result.car_speed_mps))
+        removed = recover_from_crossing(result, scenario, cfg).acceleration_mps2
+        wind = np.column_stack(
+            [np.interp(t, result.anemometer_t_s, result.anemometer_mps[:, k]) for k in range(3)]
+        )
+        g = side_force_regressors(
+            wind, result.imu_angular_velocity_rps[:, 0], scenario.anemometer.mount_z_m
+        )
+        compensated = compensate_wind(
+            removed, g, RATE_HZ, model, cfg, speed_mps=speed
+        ).acceleration_mps2
+        # the deck's acceleration under the rear axle, a wheelbase behind the front's, banded
+        u = result.deck_lateral_m
+        nfft = 1 << int(np.ceil(np.log2(2 * u.size)))
+        f = np.asarray(np.fft.rfftfreq(nfft, 1.0 / RATE_HZ), dtype=np.float64)
+        lag_s = (model.tyre.front_m + model.tyre.rear_m) / speed
+        spectrum = np.fft.rfft(u - u.mean(), nfft) * band_weight(
+            f, cfg.low_cut_hz, cfg.high_cut_hz
+        )
+        deck = np.fft.irfft(
+            -((2 * np.pi * f) ** 2) * spectrum * np.exp(-2j * np.pi * f * lag_s), nfft
+        )[: u.size]
+
+        def band_rms(x: np.ndarray, on: np.ndarray = on) -> float:
+            fw, p = welch(x[on], fs=RATE_HZ, nperseg=1200)
+            keep = (fw >= 0.3) & (fw <= 2.0)
+            return float(np.sqrt(np.trapezoid(p[keep], fw[keep])))
+
+        before = band_rms(removed - deck)
+        assert before > 10.0 * band_rms(deck)
+        assert band_rms(compensated - deck) < share * before
+        if scenario is quiet:
+            fc, raw = coherence(removed[on], deck[on], RATE_HZ, nperseg=1024)
+            _, done = coherence(compensated[on], deck[on], RATE_HZ, nperseg=1024)
+            band = (fc >= 0.5) & (fc < 2.0)
+            assert np.mean(done[band]) > max(0.3, 2.0 * np.mean(raw[band]))
 
 
 @pytest.mark.slow
