@@ -100,7 +100,9 @@ def test_a_window_that_is_mostly_gap_is_dropped() -> None:
 
 
 def test_the_wind_fit_weighted_by_the_gate_ignores_the_gap() -> None:
-    class _Model:  # only the impedance enters filtered_regressors
+    class _Model:  # only the impedance enters filtered_regressors (a car on the rail)
+        tyre = None
+
         @staticmethod
         def impedance(f_hz: np.ndarray) -> np.ndarray:
             return (2.0e5 + 2j * np.pi * f_hz * 4.0e3).astype(np.complex128)
