@@ -61,7 +61,8 @@ with A the body's lateral acceleration at the mass centre (the specific force le
 and the mount's lever arms ``-z_m phi'' + x_m psi''``), R the yaw rate, a and b the mass
 centre's distances to the axles, h_r the roll centre's depth below the mass centre, C_r the rear
 axle's cornering stiffness, and the unmeasured wind loads F_y, M_z set to zero (their
-residual ``U F_y a / ((a + b) C_r)`` and the moment's). The driver's lane keeping, whose
+residual ``U F_y a / ((a + b) C_r)`` and the moment's, which
+:mod:`~sim_core.identify.wind_compensation` fits and takes out). The driver's lane keeping, whose
 side forces lie at 0.1-0.3 Hz with accelerations near 0.15 m/s^2, cancels out of R_d'
 exactly for the exact parameters; a parameter error leaves its share (e.g. a 10 % error of
 C_r leaves 10 % of ``U F_r / C_r``).

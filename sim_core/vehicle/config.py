@@ -21,8 +21,9 @@ their sources:
   height of 0.3 m / 0.6 m, with 3 kN s/m / 10 kN s/m damping. These put the cars' own
   sway-roll modes near 3 Hz and above, outside the 0.3-2 Hz band of the bridge's lateral
   modes, as for real cars (body roll modes of 1.5-3 Hz; Gillespie 1992).
-* Tyres (``lateral = "tyre"``; the default is still the rail, until the lateral estimator
-  also removes the wind on a car on tyres, docs/estimator.md): a linear cornering
+* Tyres (``lateral = "tyre"``; the default is still the rail: on tyres the lateral
+  estimator's recovery leaves the gyro's yaw-rate noise times the speed, and L1 is not
+  confirmed, docs/estimator.md): a linear cornering
   stiffness per tyre, ``F_y = C alpha``. Gillespie (1992, pp. 347-355) gives radial tyres a
   cornering coefficient of about 0.15 (0.11-0.19) of the wheel load per degree, and
   0.25-0.30 for low-aspect-ratio tyres; at the car's 3.7 kN wheel load that is 32-63
