@@ -65,6 +65,7 @@ import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 from sim_core.campaign import Campaign, load  # noqa: E402
+from sim_core.campaign.errors import CampaignError  # noqa: E402
 from sim_core.campaign.execute import run_campaign  # noqa: E402
 from sim_core.campaign.scoring import SPECS, ssi_available  # noqa: E402
 from sim_core.campaign.summary import cells, errors_of  # noqa: E402
@@ -224,16 +225,22 @@ def ssi_checked() -> bool:
 
 def run_on_dask(campaign: Campaign, args: argparse.Namespace, prefix: str) -> tuple[Any, Path]:
     """Run ``campaign`` with the options ``--out`` (default: a new temporary folder named
-    ``prefix``...), ``--scheduler``, ``--jobs`` and ``--resume``; its result and folder."""
+    ``prefix``...), ``--scheduler``, ``--jobs`` and ``--resume``; its result and folder. A
+    campaign that cannot run (e.g. ``--resume`` of another campaign's folder) ends the
+    script with its one line, exit status 2."""
     out = args.out or Path(tempfile.mkdtemp(prefix=prefix))
-    done = run_campaign(
-        campaign,
-        out,
-        scheduler=args.scheduler,
-        workers=max(args.jobs, 1),
-        resume=args.resume,
-        progress=progress,
-    )
+    try:
+        done = run_campaign(
+            campaign,
+            out,
+            scheduler=args.scheduler,
+            workers=max(args.jobs, 1),
+            resume=args.resume,
+            progress=progress,
+        )
+    except CampaignError as exc:
+        print(f"{Path(sys.argv[0]).name}: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
     return done, out
 
 

@@ -8,6 +8,8 @@ are fed, as the ROS graph feeds the estimator node, to
 * ``estimator``: this project's estimator (welch windows averaged over the passes, the car's
   sway and roll removed through its model, and its response to the wind on its body taken
   out with the roof anemometer: :mod:`sim_core.identify.wind_compensation`);
+* ``deck-truth``: the ceiling, an oracle for scoring only: the same estimator fed the deck's
+  own motion under the car (no car, no sensor errors: :mod:`sim_core.campaign.deck_truth`);
 * ``no-wind``: the same without the wind compensation;
 * ``paper``: the paper's single FFT of one crossing's raw lateral channel ("N passes": the
   N-th crossing alone);
@@ -76,7 +78,7 @@ TYRES_CAMPAIGN = CAMPAIGNS / "estimator_tyres.toml"
 PASS_COUNTS = (1, 2, 5, 10, 20)
 #: A confirmed peak within this fraction of a mode detects it (vbi_ros.results.MATCH_FRACTION).
 DETECT_FRACTION = 0.05
-METHODS = ("estimator", "no-wind", "paper", "SSI-cov")
+METHODS = ("estimator", "deck-truth", "no-wind", "paper", "SSI-cov")
 MODELS = ("perturbed", "exact")
 
 Row = Mapping[str, Any]
@@ -217,8 +219,10 @@ def figure(
     path: Path,
     *,
     driven: bool = False,
+    sensors: str = "field",
 ) -> None:
-    """Median error (10-90 % band) and detection rate against the number of passes."""
+    """Median error (10-90 % band) and detection rate against the number of passes
+    (deck-truth: the ceiling, the estimator fed the deck's motion under the car)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -272,11 +276,12 @@ def figure(
             ax.set_xscale("log")
             ax.set_xticks(list(PASS_COUNTS), [str(p) for p in PASS_COUNTS])
             ax.grid(True, which="both", alpha=0.3)
-    axes[1, 0].legend(fontsize=7, loc="upper left")
+    axes[1, 0].legend(fontsize=7, loc="center right")
     speed = "72 km/h set, +-10 % and stop-and-go" if driven else "72 km/h"
     fig.suptitle(
-        f"KPH, {speed}, 20 m/s cross wind: {seeds} seeds; solid: the estimator's car model "
-        "perturbed, dotted: exact; stars: issue #17's targets",
+        f"KPH, {speed}, 20 m/s cross wind, {sensors} sensors: {seeds} seeds\nsolid: the "
+        "estimator's car model perturbed, dotted: exact; deck-truth: the oracle ceiling (the "
+        "deck's motion under the car); stars: issue #17's targets",
         fontsize=9,
     )
     fig.tight_layout()
@@ -326,7 +331,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     seeds = len(rows) - len(failed)
     print("\n".join(report(stats, seeds)))
     if args.figure is not None and stats:
-        figure(stats, seeds, args.figure, driven=args.driver)
+        figure(stats, seeds, args.figure, driven=args.driver, sensors=args.sensors)
         print(f"  figure: {args.figure}")
     print(
         f"  ({done.wall_s:.0f} s wall for {len(done.rows) - done.skipped} runs on "

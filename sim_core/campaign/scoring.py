@@ -20,6 +20,9 @@ interface as the ROS graph feeds the estimator node
   clusters of stable poles in the band, with every pass's poles pooled for N passes. It needs
   the ``pyoma-2`` package (a dev dependency). It is no plug-in: it reads the simulator's
   on-bridge flags and the car's set speed, which a plug-in is not given;
+* ``deck-truth``: the ceiling, an oracle for scoring only (:mod:`sim_core.campaign.
+  deck_truth`): the estimator fed the deck's own motion under the car (the simulator's
+  ground truth, no sensor errors, nothing to remove) on the same crossings and settings;
 * a plug-in: its final estimates, with its settings from ``score.method_settings``; its
   car is the one the built-ins believe in (the run's, or the perturbed one).
 
@@ -56,6 +59,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from sim_core.campaign.deck_truth import DECK_TRUTH, deck_truth_config, deck_truth_record
 from sim_core.campaign.errors import RunError
 from sim_core.identify.nominal_car import CarModelTolerance, estimator_scenario
 from sim_core.identify.plugin import (
@@ -76,7 +80,14 @@ from sim_core.identify.tracker import (
 )
 from sim_core.vbi.simulate import CrossingResult
 
-METHODS: tuple[str, ...] = ("estimator", "no-cancel", "no-wind", "paper", "SSI-cov")
+METHODS: tuple[str, ...] = (
+    "estimator",
+    "no-cancel",
+    "no-wind",
+    "paper",
+    "SSI-cov",
+    DECK_TRUTH,
+)
 #: The estimator's car model: the simulator's own, or perturbed (``CarModelTolerance()``).
 CAR_MODELS: tuple[str, ...] = ("exact", "perturbed")
 #: SSI-cov: the rate the stream is decimated to (Hz), block rows, highest model order.
@@ -99,10 +110,10 @@ class ChannelSpec:
 
 SPECS: dict[str, ChannelSpec] = {
     "lateral": ChannelSpec(
-        "lateral", "L", (0.3, 2.0), ("estimator", "no-wind", "paper", "SSI-cov")
+        "lateral", "L", (0.3, 2.0), ("estimator", "no-wind", "paper", "SSI-cov", DECK_TRUTH)
     ),
     "vertical": ChannelSpec(
-        "vertical", "V", (0.2, 0.65), ("estimator", "no-cancel", "paper", "SSI-cov")
+        "vertical", "V", (0.2, 0.65), ("estimator", "no-cancel", "paper", "SSI-cov", DECK_TRUTH)
     ),
 }
 
@@ -170,6 +181,11 @@ class Feeds:
         Raises:
             PluginError: the plug-in failed (raised, returned garbage, ran out of time).
         """
+        if method == DECK_TRUTH:  # the built-in fed the deck's motion, nothing to remove
+            truth = deck_truth_config(config)
+            return self._feed(
+                (DECK_TRUTH, truth), "estimator", truth, scenario, truth.to_dict(), None
+            )
         builtin = method in BUILTINS
         if builtin:
             effective = builtin_config(method, config)
@@ -182,6 +198,21 @@ class Feeds:
         else:
             given = dict(settings or {})
             key = (method, json.dumps(given, sort_keys=True, default=str), car_model)
+        return self._feed(
+            key, method, config, scenario, given, None if builtin else self.timeout_s
+        )
+
+    def _feed(
+        self,
+        key: tuple[Any, ...],
+        method: str,
+        config: EstimatorConfig,
+        scenario: Any,
+        given: Mapping[str, Any],
+        timeout_s: float | None,
+    ) -> Fed:
+        """``method`` fed the record once per ``key`` (the deck-truth record for
+        :data:`DECK_TRUTH` keys, :mod:`sim_core.campaign.deck_truth`)."""
         fed = self._fed.get(key)
         if fed is None:
             context = replace(
@@ -189,12 +220,9 @@ class Feeds:
                 bridge_start_m=config.bridge_start_m,
                 bridge_end_m=config.bridge_end_m,
             )
+            record = deck_truth_record(self.result) if key[0] == DECK_TRUTH else self.result
             estimator, estimates = run_estimator(
-                method,
-                context,
-                given,
-                record_blocks(self.result),
-                timeout_s=None if builtin else self.timeout_s,
+                method, context, given, record_blocks(record), timeout_s=timeout_s
             )
             fed = Fed(
                 tuple(e for e in estimates if e.final), getattr(estimator, "pass_spectra", ())
