@@ -104,13 +104,17 @@ test-fast: setup
 # The demo's graph hears only this host unless the caller says otherwise.
 demo figures bag: export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
+# Ten KPH crossings there and back: the passes after which the estimator confirms L1 in 90 %
+# of seeds on field sensors (docs/estimator.md); about 100 s at RTF 0 here.
+DEMO_SCENARIO ?= scenarios/kph_ten_passes.toml
+
 demo: setup
 	$(VBI) modes --preset kph --count 12
 	rm -rf $(OUT)/demo && mkdir -p $(OUT)/demo
-	$(VBI) launch --preset kph --real-time-factor $(RTF) --vertical --record $(OUT)/demo/bag
+	$(VBI) launch --scenario $(DEMO_SCENARIO) --real-time-factor $(RTF) --vertical --record $(OUT)/demo/bag
 	$(VBI) info $(OUT)/demo/bag
-	$(VBI) identify $(OUT)/demo/bag
-	$(VBI) identify --channel vertical $(OUT)/demo/bag
+	$(VBI) identify $(OUT)/demo/bag --scenario $(DEMO_SCENARIO)
+	$(VBI) identify --channel vertical $(OUT)/demo/bag --scenario $(DEMO_SCENARIO)
 	$(VBI) plot simulate --preset kph --out $(OUT)/demo/crossing.png
 	$(VBI) plot modes --preset kph --out $(OUT)/demo/modes.png
 	@echo "demo outputs in $(OUT)/demo: bag/, crossing.png, modes.png"

@@ -17,6 +17,7 @@ def test_there_are_example_scenarios() -> None:
     assert {f.name for f in FILES} >= {
         "kph_five_passes.toml",
         "kph_lost_stay.toml",
+        "kph_ten_passes.toml",
         "kph_lost_stays.toml",
     }
 
