@@ -227,12 +227,16 @@ class EstimatorConfig(ConfigBase):
         from 0 to its length, and on the lateral channel its spans (``span_breaks_m``: the
         pylon), so that a mode that lives on one span is confirmed from that span's records;
         ``overrides`` win (a deck narrowed by ``bridge_start_m`` / ``bridge_end_m`` keeps
-        the map's breaks that lie inside it).
+        the map's breaks that lie inside it). On the lateral channel a test car without a
+        sway DOF (the sprung mass of the paper's eq. 1) is not removed
+        (``remove_vehicle = False``): it has no sway and roll to remove.
 
         Raises:
             ConfigError: an unknown channel.
         """
         values: dict[str, Any] = {"bridge_end_m": float(scenario.deck_length_m)}
+        if channel == "lateral" and not _has_sway(scenario):
+            values["remove_vehicle"] = False  # no sway and roll to remove (eq. 1's mass)
         values.update(overrides)
         if channel == "lateral" and "span_breaks_m" not in overrides:
             values["span_breaks_m"] = breaks_inside(
@@ -865,6 +869,14 @@ def _gate(
     None for a record without gaps (analysed as before, bit for bit)."""
     in_gap = gap_mask(stamps_ns, grid_ns, rate_hz)
     return gap_gate(in_gap, rate_hz) if np.any(in_gap) else None
+
+
+def _has_sway(scenario: Any) -> bool:
+    """Whether ``scenario``'s test car has a lateral (sway) DOF; True when it has no car."""
+    from sim_core.vehicle.model import VehicleModel
+
+    car = getattr(scenario, "test_car", None)
+    return car is None or "y" in VehicleModel.from_config(car).dof_names
 
 
 def breaks_inside(breaks_m: Any, start_m: Any, end_m: Any) -> tuple[float, ...]:

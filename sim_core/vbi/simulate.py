@@ -1014,13 +1014,11 @@ def spectral_summary(
 
 def default_estimator_config(result: CrossingResult, scenario: Any) -> Any:
     """The estimator node's defaults for this record: the deck's extent, and the car
-    removed when its model has a sway DOF (the sprung mass of eq. 1 has none)."""
+    removed when its model has a sway DOF (the sprung mass of eq. 1 has none:
+    ``EstimatorConfig.for_map``)."""
     from sim_core.identify.tracker import EstimatorConfig
 
-    sway = "y" in VehicleModel.from_config(scenario.test_car).dof_names
-    return EstimatorConfig.for_map(
-        "lateral", scenario, bridge_end_m=result.deck_length_m, remove_vehicle=sway
-    )
+    return EstimatorConfig.for_map("lateral", scenario, bridge_end_m=result.deck_length_m)
 
 
 def estimate_crossing(

@@ -320,3 +320,25 @@ def test_the_shipped_launch_file_runs_the_graph(ros_env: dict[str, str]) -> None
     assert summary["reason"] == "simulator finished"
     assert summary["exit_codes"] == {"wind": 0, "simulator": 0, "estimator": 0}
     assert "[wind] " in err and "[simulator] " in err  # output prefixed by node name
+
+
+@pytest.mark.parametrize(
+    "args",
+    [("--preset", "yang2004"), ("--set", "wind_compensation=false", "--duration", "3")],
+    ids=["sprung-mass", "no-wind-compensation"],
+)
+def test_a_lateral_estimator_that_does_not_compensate_still_runs_the_graph(
+    ros_env: dict[str, str], args: tuple[str, ...]
+) -> None:
+    """The simulator waits for every lateral estimator's anemometer subscription: one that
+    does not compensate the wind (the paper's sprung mass, which has no sway to remove, or
+    ``wind_compensation=false``) subscribes too and ignores the readings, so the graph runs
+    to its end instead of timing out after 30 s."""
+    status, out, err = run_to_end(
+        ["-m", "vbi_ros.cli.main", "launch", *args, "--real-time-factor", "0"],
+        ros_env,
+        timeout_s=180,
+    )
+    assert status == 0, (out + err)[-3000:]
+    assert "graph ended: simulator finished" in out + err
+    assert "subscribers matched" not in err and "Traceback" not in err

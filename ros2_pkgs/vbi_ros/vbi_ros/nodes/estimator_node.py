@@ -206,7 +206,10 @@ class EstimatorNode(Node):
         self.odometry_sub = self.create_subscription(
             Odometry, names.ODOMETRY, self._on_odometry, qos.SENSOR_LOSSLESS
         )
-        if self.config.compensates_wind:
+        # Every lateral estimator reads the anemometer (vbi launch counts it among the
+        # readers the simulator waits for); one that does not compensate the wind ignores it
+        # (OnlineEstimator.add_anemometer).
+        if self.config.channel == "lateral":
             self.anemometer_sub = self.create_subscription(
                 Vector3Stamped, names.VEHICLE_ANEMOMETER, self._on_anemometer, qos.SENSOR_LOSSLESS
             )
