@@ -11,7 +11,9 @@ Peak confidence (:func:`assess_peaks`), for each peak of an
   for nu = 1, the exponential). ``nu`` is taken as the number of windows (an upper bound:
   50 % overlapped Hann windows are not fully independent, so the correction is slightly too
   small and the SNR a little optimistic). Peak power ``P_peak`` is that of the refined
-  amplitude, ``A^2 / (2 ENBW)``.
+  amplitude, ``A^2 / (2 ENBW)``. With ``floor_halfwidth_hz > 0`` each peak's floor is the
+  median of the bins within that distance of it instead, its main lobe left out
+  (:func:`local_floor_psd`), for a coloured band.
 * **Prominence**: scipy's topographic prominence of the peak bin in ``10 log10(P)``, in dB:
   how far the peak stands above the higher of the two valleys that separate it from higher
   ground (scipy.signal.peak_prominences).
@@ -105,6 +107,13 @@ class ConfidenceConfig(ConfigBase):
     max_spread_hz: float = param(
         0.04, unit="Hz", doc="standard deviation of the supporting window peaks", gt=0.0
     )
+    floor_halfwidth_hz: float = param(
+        0.0,
+        unit="Hz",
+        doc="the noise floor of a peak: the median PSD within this distance of it, its main "
+        "lobe left out (a coloured band); 0: the whole band's median",
+        ge=0.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -173,6 +182,32 @@ def snr_threshold_db(averaged: AveragedSpectrum, config: ConfidenceConfig | None
     return max(cfg.min_snr_db, 10.0 * float(np.log10(q)))
 
 
+#: The fewest bins a local floor is taken from; fewer fall back to the band's floor.
+LOCAL_FLOOR_MIN_BINS = 8
+
+
+def local_floor_psd(
+    averaged: AveragedSpectrum, f_hz: float, halfwidth_hz: float, band_floor: float
+) -> float:
+    """The noise floor of a peak at ``f_hz``: with ``halfwidth_hz > 0`` the median PSD of
+    the band's bins within ``halfwidth_hz`` of it and outside its main lobe (a Hann window's
+    ``+-2/T``, ``T = 1.5 / ENBW``), corrected to a mean as the band's floor is
+    (:func:`noise_floor_psd`); ``band_floor`` when ``halfwidth_hz`` is 0 or fewer than
+    :data:`LOCAL_FLOOR_MIN_BINS` bins are left. For a band whose floor is coloured (a
+    car's lateral channel, whose removal residual rises above 1.4 Hz), the band's median
+    misstates the floor under a peak at either end."""
+    if halfwidth_hz <= 0.0:
+        return band_floor
+    freq = averaged.frequency_hz
+    lobe_hz = 2.0 * averaged.enbw_hz / 1.5
+    distance = np.abs(freq - f_hz)
+    mask = averaged.band_mask(None) & (distance <= halfwidth_hz) & (distance > lobe_hz)
+    if int(np.count_nonzero(mask)) < LOCAL_FLOOR_MIN_BINS:
+        return band_floor
+    nu = max(averaged.n_windows, 1)
+    return float(np.median(averaged.psd[mask])) / (1.0 - 1.0 / (9.0 * nu)) ** 3
+
+
 def assess_peaks(
     averaged: AveragedSpectrum,
     peaks: Sequence[Peak] | None = None,
@@ -188,13 +223,14 @@ def assess_peaks(
     """
     cfg = ConfidenceConfig() if config is None else config
     found = averaged.peaks() if peaks is None else list(peaks)
-    floor = noise_floor_psd(averaged)
+    band_floor = noise_floor_psd(averaged)
     threshold_db = snr_threshold_db(averaged, cfg)
     log_psd = 10.0 * np.log10(np.maximum(averaged.psd, np.finfo(np.float64).tiny))
     freq = averaged.frequency_hz
     window_peaks = averaged.window_peak_frequency_hz
     out: list[PeakConfidence] = []
     for peak in found:
+        floor = local_floor_psd(averaged, peak.frequency_hz, cfg.floor_halfwidth_hz, band_floor)
         psd_peak = peak.amplitude**2 / (2.0 * averaged.enbw_hz)
         snr_db = 10.0 * np.log10(psd_peak / floor) if floor > 0.0 and psd_peak > 0.0 else 0.0
         nearest = int(np.argmin(np.abs(freq - peak.frequency_hz)))

@@ -150,6 +150,13 @@ class EstimatorConfig(ConfigBase):
         doc="vertical channel with remove_vehicle: cancel the road profile with the two "
         "axles (the car's speed from the odometry)",
     )
+    floor_halfwidth_hz: float = param(
+        0.0,
+        unit="Hz",
+        doc="method welch: each peak's noise floor is the median PSD within this distance "
+        "of it (ConfidenceConfig.floor_halfwidth_hz); 0: the whole band's median",
+        ge=0.0,
+    )
     wind_compensation: bool = param(
         True,
         doc="lateral channel with remove_vehicle: take out the car's response to the wind on "
@@ -678,12 +685,13 @@ class OnlineEstimator:
         self._span_averages = spans
         combined = combine(current, *self._completed) if self._completed else current
         spectrum = combined.amplitude_spectrum()
-        peaks = _assessed_peaks(combined, spectrum)
+        confidence = ConfidenceConfig(floor_halfwidth_hz=cfg.floor_halfwidth_hz)
+        peaks = _assessed_peaks(combined, spectrum, confidence)
         for k, span in enumerate(spans):
             done = self._completed_spans[k]
             pool = ([span] if span is not None else []) + done
             if pool:
-                peaks = _confirmed_by_span(peaks, combine(*pool), spectrum)
+                peaks = _confirmed_by_span(peaks, combine(*pool), spectrum, confidence)
         result = tuple(sorted(peaks, key=lambda p: p.frequency_hz))
         self._previous_peaks = result
         return Estimate(
@@ -818,14 +826,16 @@ CONTACT_MODEL: dict[str, type[LateralContactModel] | type[VerticalContactModel]]
 SPAN_MIN_SEGMENT_S = 4.0
 
 
-def _assessed_peaks(averaged: AveragedSpectrum, spectrum: Spectrum) -> list[PeakResult]:
+def _assessed_peaks(
+    averaged: AveragedSpectrum, spectrum: Spectrum, confidence: ConfidenceConfig
+) -> list[PeakResult]:
     """The averaged spectrum's peaks in its band with their confidence (method welch)."""
     try:
         found = averaged.peaks()
     except IdentifyError:
         return []
     peaks = []
-    for peak, measure in zip(found, assess_peaks(averaged, found), strict=True):
+    for peak, measure in zip(found, assess_peaks(averaged, found, confidence), strict=True):
         margin = float(np.clip((measure.snr_db - measure.snr_threshold_db) / 12.0 + 0.5, 0, 1))
         peaks.append(
             PeakResult(
@@ -841,15 +851,18 @@ def _assessed_peaks(averaged: AveragedSpectrum, spectrum: Spectrum) -> list[Peak
 
 
 def _confirmed_by_span(
-    peaks: list[PeakResult], span: AveragedSpectrum, spectrum: Spectrum
+    peaks: list[PeakResult],
+    span: AveragedSpectrum,
+    spectrum: Spectrum,
+    confidence: ConfidenceConfig,
 ) -> list[PeakResult]:
     """``peaks`` (of the whole crossings' average, read off ``spectrum``) with what the
     average of one span's parts confirms: a whole-average peak within ``near_hz`` of a peak
     the span confirms becomes confirmed (its frequency stays the whole average's); a peak
     confirmed on the span alone is added with its own frequency and measures."""
-    near_hz = ConfidenceConfig().near_hz
+    near_hz = confidence.near_hz
     out = list(peaks)
-    for found in _assessed_peaks(span, span.amplitude_spectrum()):
+    for found in _assessed_peaks(span, span.amplitude_spectrum(), confidence):
         if not found.confirmed:
             continue
         distance = [abs(p.frequency_hz - found.frequency_hz) for p in out]

@@ -15,6 +15,7 @@ from sim_core.identify.confidence import (
     assess_peaks,
     detect_change,
     jackknife_frequency,
+    local_floor_psd,
     noise_floor_psd,
     snr_threshold_db,
 )
@@ -59,6 +60,33 @@ def test_a_steady_tone_is_confirmed_with_the_expected_snr() -> None:
     assert peak.spread_hz < 0.02
     assert peak.prominence_db > 10.0
     assert peak.status == "confirmed" and peak.confirmed
+
+
+def test_a_local_floor_reads_a_coloured_band_where_the_band_median_does_not() -> None:
+    """White noise of sigma 0.02 below 1.4 Hz and ten times the density above it (a car's
+    removal residual on the lateral channel), a 0.7 Hz tone: the band's median sits in the
+    loud part and understates the tone's SNR by about 10 dB; the median within 0.4 Hz of it
+    (its main lobe left out) reads the quiet floor, so the tone's SNR is within 1.5 dB of
+    the closed form A^2 / (2 ENBW) over 2 sigma^2 / fs. A half-width of 0 is the band's."""
+    from scipy.signal import butter, sosfiltfilt
+
+    rng = np.random.default_rng(3)
+    cfg = AveragingConfig(window_s=12.0, peak_count=4, band_low_hz=0.3, band_high_hz=2.0)
+    high = butter(6, 1.4, "highpass", fs=RATE_HZ, output="sos")
+    passes = []
+    for seed in range(8):
+        quiet = record(25.5, 0.7, 0.01, 0.02, seed=seed)
+        passes.append([quiet + sosfiltfilt(high, 0.2 * rng.standard_normal(quiet.size))])
+    avg = average_psd(passes, RATE_HZ, cfg)
+    tone = [p for p in avg.peaks() if abs(p.frequency_hz - 0.7) < 0.02]
+    (band_peak,) = assess_peaks(avg, tone)
+    (local_peak,) = assess_peaks(avg, tone, ConfidenceConfig(floor_halfwidth_hz=0.4))
+    expected_db = 10 * np.log10(0.01**2 / (2 * avg.enbw_hz) / (2 * 0.02**2 / RATE_HZ))
+    assert local_peak.snr_db == pytest.approx(expected_db, abs=1.5)
+    assert band_peak.snr_db < local_peak.snr_db - 6.0
+    floor = noise_floor_psd(avg)
+    assert local_floor_psd(avg, 0.7, 0.0, floor) == floor
+    assert local_floor_psd(avg, 0.7, 0.4, floor) < 0.3 * floor
 
 
 def test_noise_peaks_and_wandering_peaks_stay_tentative() -> None:
