@@ -38,7 +38,12 @@ Two methods (``method``):
   aerodynamic data of the car assumed); a pass without anemometer readings is analysed
   without it (``Estimate.wind_compensated`` says which). Peaks carry
   the confidence of :mod:`~sim_core.identify.confidence` (SNR over a statistical threshold,
-  prominence, support and spread across windows): *confirmed* or *tentative*.
+  prominence, support and spread across windows): *confirmed* or *tentative*. With
+  ``span_breaks_m`` (the map's pylons and piers; :meth:`EstimatorConfig.for_map` sets them
+  on the lateral channel) each span's parts of the passes are averaged too, and a peak
+  that one span's average confirms confirms the whole average's peak within ``near_hz``,
+  or is added: a mode that lives on one span (KPH's L2 on the side span) is confirmed from
+  that span's windows (docs/estimator.md, "Confirms span by span").
 * ``"window"``: one Hann-windowed record of at most ``window_s`` (the paper's single FFT of
   a crossing). Confidence (approximate, a heuristic): ``snr_db`` is the peak over the
   median amplitude of the band, ``confidence = clip((snr_db - 3) / 12, 0, 1)``; a peak is
