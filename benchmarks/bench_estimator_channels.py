@@ -9,6 +9,8 @@ estimator node (IMU at 200 Hz with its gyro, odometry at 50 Hz), to:
   feeds the record as the graph does), ``OnlineEstimator`` method
   ``welch`` (12 s windows averaged over the crossing and the passes before it, the car's
   own sway and roll removed through its model, ``sim_core.identify``);
+* ``deck-truth``: the ceiling, an oracle for scoring only: the same estimator fed the deck's
+  own motion under the car (:mod:`sim_core.campaign.deck_truth`), on either channel;
 * ``paper``: the paper's method, one Hann-windowed FFT of one crossing's raw lateral IMU
   channel (``OnlineEstimator`` method ``window``; "N passes" is its estimate of the N-th
   crossing alone: the method does not combine crossings);
@@ -99,7 +101,7 @@ def campaign_for(args: argparse.Namespace, with_ssi: bool) -> Campaign:
     if args.driver:  # a person at the wheel, with the approach a stop needs
         base["test_car"]["start_x_m"] = -400.0
         base["driver"] = {"enabled": True, "stop_and_go": True}
-    methods = ["estimator", "no-cancel", "paper"] + (["SSI-cov"] if with_ssi else [])
+    methods = ["estimator", "deck-truth", "no-cancel", "paper"] + (["SSI-cov"] if with_ssi else [])
     score = {"channels": list(args.channel), "methods": methods}
     return load(CAMPAIGN, grid=grid, base=base, score=score)
 
