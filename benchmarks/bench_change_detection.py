@@ -41,15 +41,16 @@ for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import sys  # noqa: E402
-import tempfile  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
 from sim_core.campaign import Campaign, load  # noqa: E402
-from sim_core.campaign.execute import run_campaign  # noqa: E402
 from sim_core.campaign.scoring import SPECS  # noqa: E402
 from sim_core.campaign.summary import change_summary  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_estimator_channels import run_on_dask  # noqa: E402
 
 CAMPAIGN = Path(__file__).resolve().parent.parent / "campaigns" / "change_detection.toml"
 
@@ -100,15 +101,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     if args.seeds < 1:
         parser.error("--seeds must be at least 1")
     campaign = campaign_for(args)
-    out = args.out or Path(tempfile.mkdtemp(prefix="bench_change_detection_"))
-    done = run_campaign(
-        campaign,
-        out,
-        scheduler=args.scheduler,
-        workers=max(args.jobs, 1),
-        resume=args.resume,
-        progress=progress,
-    )
+    done, _ = run_on_dask(campaign, args, "bench_change_detection_", progress)
     for row in done.rows.values():
         if row["status"] != "ok":
             print(f"  campaign failed: {row['key']}: {row['error']}")

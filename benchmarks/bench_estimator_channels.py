@@ -59,7 +59,7 @@ for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
-from collections.abc import Mapping, Sequence  # noqa: E402
+from collections.abc import Callable, Mapping, Sequence  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
@@ -225,11 +225,17 @@ def ssi_checked() -> bool:
     return False
 
 
-def run_on_dask(campaign: Campaign, args: argparse.Namespace, prefix: str) -> tuple[Any, Path]:
+def run_on_dask(
+    campaign: Campaign,
+    args: argparse.Namespace,
+    prefix: str,
+    report: Callable[[int, int, int], None] | None = None,
+) -> tuple[Any, Path]:
     """Run ``campaign`` with the options ``--out`` (default: a new temporary folder named
-    ``prefix``...), ``--scheduler``, ``--jobs`` and ``--resume``; its result and folder. A
-    campaign that cannot run (e.g. ``--resume`` of another campaign's folder) ends the
-    script with its one line, exit status 2."""
+    ``prefix``...), ``--scheduler``, ``--jobs`` and ``--resume``, its progress to ``report``
+    (default :func:`progress`); its result and folder. A campaign that cannot run (e.g.
+    ``--resume`` of another campaign's folder) ends the script with its one line, exit
+    status 2."""
     out = args.out or Path(tempfile.mkdtemp(prefix=prefix))
     try:
         done = run_campaign(
@@ -238,7 +244,7 @@ def run_on_dask(campaign: Campaign, args: argparse.Namespace, prefix: str) -> tu
             scheduler=args.scheduler,
             workers=max(args.jobs, 1),
             resume=args.resume,
-            progress=progress,
+            progress=progress if report is None else report,
         )
     except CampaignError as exc:
         print(f"{Path(sys.argv[0]).name}: {exc}", file=sys.stderr)
