@@ -67,13 +67,16 @@ def add_plugin_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def parse_settings(overrides: list[str]) -> dict[str, Any]:
-    """``KEY=VALUE`` items as a plug-in's settings (YAML values)."""
+def parse_settings(overrides: list[str], known: list[str] | None = None) -> dict[str, Any]:
+    """``KEY=VALUE`` items as settings (YAML values): a plug-in's, or with ``known`` only
+    those keys (a built-in's ``EstimatorConfig`` fields)."""
     import yaml
 
     parsed: dict[str, Any] = {}
     for item in overrides:
         key, sep, text = item.partition("=")
+        if known is not None and (not sep or key not in known):
+            raise CliError(f"--set {item}: expected KEY=VALUE with KEY one of {', '.join(known)}")
         if not sep or not key:
             raise CliError(f"--set {item}: expected KEY=VALUE")
         try:
@@ -132,22 +135,11 @@ def estimator_config(
     """The node's default settings for ``scenario`` and ``channel`` (as the node's
     ``channel`` parameter chooses them; ``--set channel=...`` chooses too) with
     ``KEY=VALUE`` overrides."""
-    import yaml
-
     from sim_core.config import from_mapping
     from sim_core.identify.tracker import EstimatorConfig, breaks_inside
 
     known = [f.name for f in dataclasses.fields(EstimatorConfig)]
-    parsed: dict[str, Any] = {}
-    for item in overrides:
-        key, sep, text = item.partition("=")
-        if not sep or key not in known:
-            raise CliError(f"--set {item}: expected KEY=VALUE with KEY one of {', '.join(known)}")
-        try:
-            parsed[key] = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            problem = getattr(exc, "problem", None) or type(exc).__name__
-            raise CliError(f"--set {item}: {text!r} is not a value ({problem})") from None
+    parsed = parse_settings(overrides, known)
     # An unknown channel is the config's own ConfigError: one line, exit status 2.
     channel = str(parsed.get("channel", channel))
     base = EstimatorConfig.for_map(channel, scenario)
